@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.25)
+project(drivable VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(DRIVABLE_BUILD_TESTS "Build the test suite and benchmarks" ON)
+option(DRIVABLE_FUZZ "Build libFuzzer targets (clang only)" OFF)
+option(DRIVABLE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+include(GNUInstallDirs)
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(DrivableWarnings)
+
+find_program(DRIVABLE_CCACHE ccache)
+if(DRIVABLE_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${DRIVABLE_CCACHE})
+endif()
+
+if(DRIVABLE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PNG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+
+add_compile_definitions(DRIVABLE_VERSION="${PROJECT_VERSION}")
+
+add_subdirectory(config)
+add_subdirectory(drivers)
+add_subdirectory(pipeline)
+add_subdirectory(daemon)
+add_subdirectory(tools)
+add_subdirectory(systemd)
+
+if(DRIVABLE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(test)
+endif()
