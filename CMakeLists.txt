@@ -25,6 +25,14 @@ if(DRIVABLE_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(DRIVABLE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "DRIVABLE_FUZZ needs clang (libFuzzer)")
+  endif()
+  # Coverage instrumentation for every library, so the fuzzers see the code they drive.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)

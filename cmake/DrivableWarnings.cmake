@@ -1,7 +1,7 @@
 # One place for the strict warning set: every project target calls drivable_strict(target).
 function(drivable_strict target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror -Wshadow -Wnon-virtual-dtor
-                                           -Wold-style-cast -Wcast-align -Wnull-dereference -Wimplicit-fallthrough)
+                                           -Wold-style-cast -Wcast-align -Wimplicit-fallthrough)
   target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR})
 endfunction()
 

@@ -15,6 +15,8 @@ namespace drivable::config {
 struct Pose {
   double x_m = 0.0, y_m = 0.0, z_m = 0.0;
   double roll_deg = 0.0, pitch_deg = 0.0, yaw_deg = 0.0;
+
+  friend bool operator==(const Pose&, const Pose&) = default;
 };
 
 enum class ReturnChoice : uint8_t { kStrongest, kLast, kFirst };  // the return the pipeline uses (layer 0)
@@ -36,6 +38,8 @@ struct SensorConfig {
   double rpm = 600.0;                        // nominal spin rate, 300..1200; sizes the range image columns
   std::optional<double> cut_angle_deg;       // rotation boundary azimuth, [0, 360); absent = azimuth wrap
   double min_range_m = 0.3;                  // returns closer than this are dropped (self hits)
+
+  friend bool operator==(const SensorConfig&, const SensorConfig&) = default;
 };
 
 // Elevation-map geometry (double-projection paper, Eq. 2): rows along x (forward), columns along y.
@@ -45,6 +49,8 @@ struct GridConfig {
   double cell_m = 0.2;       // cell edge, metres
   int vehicle_row = 250;     // cell of the vehicle origin along x
   int vehicle_col = 250;     // cell of the vehicle origin along y
+
+  friend bool operator==(const GridConfig&, const GridConfig&) = default;
 };
 
 enum class FusionMethod : uint8_t { kBayes, kVote2, kVote3 };
@@ -68,18 +74,24 @@ struct PerceptionConfig {
   double posterior_min = 0.1, posterior_max = 0.9;  // Eq. 26-29 clamp
   int posterior_window = 4;            // Eq. 30 smoothing, scans
   bool estimate_mount = true;          // estimate height/roll/pitch from the ground and warn on disagreement
+
+  friend bool operator==(const PerceptionConfig&, const PerceptionConfig&) = default;
 };
 
 struct StageThread {
   std::string name;   // "ingest", "perception", "output"
   int core = -1;      // CPU to pin to; -1 = not pinned
   int priority = 0;   // SCHED_FIFO priority 1..99; 0 = normal scheduling
+
+  friend bool operator==(const StageThread&, const StageThread&) = default;
 };
 
 struct RuntimeConfig {
   int frames = 6;                    // preallocated scan frames in the pool, >= 3
   std::vector<StageThread> threads;  // default: ingest core 0 prio 50, perception core 1 prio 40, output core 1 prio 30
   bool lock_memory = true;           // mlockall at start-up (warns once when not permitted)
+
+  friend bool operator==(const RuntimeConfig&, const RuntimeConfig&) = default;
 };
 
 struct OutputConfig {
@@ -90,11 +102,15 @@ struct OutputConfig {
   bool height_layer = false;              // add the ground-height layer to each frame
   bool confidence_layer = false;          // add the drivable-posterior layer to each frame
   int max_datagram_bytes = 1472;          // UDP payload per datagram, 256..1472
+
+  friend bool operator==(const OutputConfig&, const OutputConfig&) = default;
 };
 
 struct PoseInputConfig {
   std::string bind_address = "0.0.0.0";
   uint16_t port = 0;      // UDP pose messages (docs/pose-protocol.md); 0 = none (vehicle assumed still)
+
+  friend bool operator==(const PoseInputConfig&, const PoseInputConfig&) = default;
 };
 
 enum class LogTarget : uint8_t { kAuto, kConsole, kJournal };
@@ -103,6 +119,8 @@ struct LoggingConfig {
   std::string level = "info";        // trace, debug, info, warn, error, off
   LogTarget target = LogTarget::kAuto;  // auto = journal under systemd (JOURNAL_STREAM set), console otherwise
   double status_interval_s = 5.0;    // period of the counters line and of the systemd STATUS= update
+
+  friend bool operator==(const LoggingConfig&, const LoggingConfig&) = default;
 };
 
 struct Config {
@@ -114,6 +132,8 @@ struct Config {
   OutputConfig output;
   PoseInputConfig pose_input;
   LoggingConfig logging;
+
+  friend bool operator==(const Config&, const Config&) = default;
 };
 
 }  // namespace drivable::config

@@ -12,9 +12,12 @@ set(_libs_drivers drivable_drivers drivable_config)
 set(_libs_pipeline drivable_pipeline drivable_drivers drivable_config)
 set(_libs_daemon drivable_daemon)
 set(_libs_tools drivable_pipeline drivable_drivers drivable_config PNG::PNG)
+if(TARGET drivable_simcore)
+  list(PREPEND _libs_tools drivable_simcore)
+endif()
 set(_libs_systemd)
 
-add_library(drivable_test_support STATIC support/test_paths.cc)
+add_library(drivable_test_support STATIC support/test_paths.cc support/process.cc support/notify_socket.cc)
 drivable_strict(drivable_test_support)
 target_compile_definitions(drivable_test_support PRIVATE
   DRIVABLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DRIVABLE_SHARED_DIR="${DRIVABLE_SHARED_DIR}"

@@ -39,20 +39,24 @@ enum class ScanFrame : uint8_t { kSensor, kVehicle };
 
 struct Scan {
   uint32_t sensor_id = 0;   // index of the sensor in the configuration
-  uint64_t sequence = 0;    // per sensor, counts completed rotations from 0
-  int64_t start_time_ns = 0;  // time of the first point (policy: sensor or host clock), ns since epoch
-  int64_t end_time_ns = 0;    // time of the last point
+  uint64_t sequence = 0;    // per sensor, rotation index from 0; a step > 1 means rotations were lost or dropped
+  int64_t start_time_ns = 0;  // time of the earliest point (policy: sensor or host clock), ns since epoch
+  int64_t end_time_ns = 0;    // time of the latest point
   // Host monotonic clock (CLOCK_MONOTONIC, ns) when the packet that completed the rotation arrived;
   // in replay, the capture time of that packet. Start of the end-to-end latency measurement.
   int64_t completed_arrival_ns = 0;
 
+  // Packet counts are firing groups divided by the groups in one packet (see docs/drivers.md), so a packet
+  // that straddles the cut counts in the two scans by the share it gave each.
   uint32_t expected_packets = 0;  // packets a full rotation should contain at the measured spin rate
   uint32_t received_packets = 0;
-  uint32_t gaps = 0;              // runs of consecutive missing columns
+  uint32_t gaps = 0;              // runs of missing firing groups longer than 1.5 nominal steps
   uint32_t points = 0;            // pixels with a return, all layers
-  float first_azimuth_deg = 0.0f;
-  float last_azimuth_deg = 0.0f;
-  bool complete = false;          // ended at the cut angle (false: flushed at end of input or after a stall)
+  float first_azimuth_deg = 0.0f; // raw azimuth of the firing group nearest after the cut
+  float last_azimuth_deg = 0.0f;  // raw azimuth of the firing group nearest before the next cut
+  // Began at a cut crossing and ended at the next one (false: the first partial rotation after start-up or a
+  // flush, or a rotation flushed at end of input or after a stall). Loss inside it shows in coverage and gaps.
+  bool complete = false;
   bool nominal_calibration = false;  // decoded with the built-in table while a calibration was expected
   ScanFrame frame = ScanFrame::kSensor;
 

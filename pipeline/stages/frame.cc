@@ -23,11 +23,43 @@ void Frame::allocate(const config::Config& config, int image_rows, int image_col
   grid.allocate(config.grid);
 }
 
-void PerceptionBuffers::allocate(const config::Config& config, int image_rows, int image_cols, int image_layers) {
-  (void)config;
-  (void)image_rows;
-  (void)image_cols;
-  (void)image_layers;
+void PerceptionBuffers::allocate(const config::Config& config, int image_rows_, int image_cols_, int image_layers) {
+  (void)image_layers;  // perception reads layer 0 only
+  grid = GridShape::from(config.grid);
+  half_grid = grid.half();
+  image_rows = image_rows_;
+  image_cols = image_cols_;
+  const auto pixels = static_cast<std::size_t>(image_rows) * static_cast<std::size_t>(image_cols);
+  const auto cells = grid.cells();
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+
+  use_levelled = false;
+  level_x.assign(pixels, 0.0f);
+  level_y.assign(pixels, 0.0f);
+  level_z.assign(pixels, 0.0f);
+  sensor_height_m = 0.0;
+  sensor_tilt_deg = 0.0;
+  mount = MountEstimate{};
+
+  pixel_cell.assign(pixels, -1);
+  point_label.assign(pixels, 0);
+  road_pixel.assign(pixels, 0);
+
+  cell_min_z.assign(cells, kInf);
+  cell_max_z.assign(cells, -kInf);
+  cell_points.assign(cells, 0);
+  cell_state.assign(cells, 0);
+  ground_g.assign(cells, 0.0f);
+  cell_ground_points.assign(cells, 0);
+  cell_obstacle_points.assign(cells, 0);
+  obstacle_cell.assign(cells, 0);
+  step_cell.assign(cells, 0);
+  road_area.assign(cells, 0);
+  reach_mask.assign(cells, 0);
+  reachable.assign(cells, 0);
+  previous_moved.assign(cells, 0);
+  drivable.assign(cells, 0);
+  drivable_probability.assign(cells, 0.0f);
 }
 
 }  // namespace drivable::pipeline

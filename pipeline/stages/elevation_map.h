@@ -1,0 +1,34 @@
+// Projection of the points onto the elevation map (double-projection paper, Section 2.1, Eq. 2) and the
+// Max-Min classification of its cells into obstacle, ground and unknown cells.
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include "pipeline/stages/perception_buffers.h"
+
+namespace drivable::pipeline {
+
+// Layer 0 of a range image (or its levelled copy): metres, vehicle/level frame, x forward, y left, z up.
+// A pixel has a return when range_m > 0.
+struct PointsView {
+  std::span<const float> x, y, z, range_m;
+  [[nodiscard]] std::size_t size() const noexcept { return range_m.size(); }
+};
+
+// Min / max height and point count per cell; the caller owns the storage (PerceptionBuffers).
+struct CellStats {
+  std::span<float> min_z, max_z;
+  std::span<uint16_t> points;
+};
+
+// Eq. 2: bins every return into its cell. pixel_cell[i] = cell index or -1 (no return or outside the grid).
+// Resets `stats` first. Returns the number of points that fell inside the grid.
+int project_points(const PointsView& points, const GridShape& grid, std::span<int32_t> pixel_cell,
+                   const CellStats& stats) noexcept;
+
+// Max-Min elevation map: a cell whose max - min height exceeds `obstacle_spread_m` is an obstacle cell, other cells
+// with points are ground cells, cells without points are unknown (CellState values).
+void classify_cells(const CellStats& stats, float obstacle_spread_m, std::span<uint8_t> cell_state) noexcept;
+
+}  // namespace drivable::pipeline

@@ -1,0 +1,145 @@
+#include "pipeline/stages/mount_estimator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/Eigenvalues>
+
+#include "pipeline/stages/polar.h"
+
+namespace drivable::pipeline {
+namespace {
+
+constexpr float kDegToRad = std::numbers::pi_v<float> / 180.0f;
+
+// Fits a plane to the candidates whose distance to `prior` is below `band` (all candidates when prior is invalid).
+PlaneFit fit_once(const PointsView& points, std::span<const int32_t> candidates, const PlaneFit& prior, float band) noexcept {
+  // Weighted by 1 / horizontal distance^2: the plane is the ground the vehicle stands on, not a raised area further
+  // out (sidewalks, parking decks).
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+  double weight = 0.0;
+  int n = 0;
+  for (int32_t idx : candidates) {
+    if (idx < 0) continue;
+    const auto i = static_cast<std::size_t>(idx);
+    const Eigen::Vector3d p(points.x[i], points.y[i], points.z[i]);
+    if (prior.valid) {
+      const double dist = prior.nx * p.x() + prior.ny * p.y() + prior.nz * p.z() + prior.d;
+      if (std::fabs(dist) >= band) continue;
+    }
+    const double w = 1.0 / std::max(1.0, p.x() * p.x() + p.y() * p.y());
+    sum += w * p;
+    outer += w * p * p.transpose();
+    weight += w;
+    ++n;
+  }
+  PlaneFit fit;
+  if (n < 3) return fit;
+  const Eigen::Vector3d mean = sum / weight;
+  const Eigen::Matrix3d cov = outer / weight - mean * mean.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
+  Eigen::Vector3d normal = solver.eigenvectors().col(0);  // smallest eigenvalue first
+  if (normal.z() < 0.0) normal = -normal;
+  fit.valid = true;
+  fit.nx = static_cast<float>(normal.x());
+  fit.ny = static_cast<float>(normal.y());
+  fit.nz = static_cast<float>(normal.z());
+  fit.d = static_cast<float>(-normal.dot(mean));
+  fit.rms_m = static_cast<float>(std::sqrt(std::max(0.0, solver.eigenvalues()(0))));
+  fit.inliers = n;
+  return fit;
+}
+
+}  // namespace
+
+PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params,
+                          std::span<int32_t, kPlaneBins> bin_best) noexcept {
+  std::fill(bin_best.begin(), bin_best.end(), -1);
+  const float ring_m = (params.max_distance_m - params.min_distance_m) / static_cast<float>(kPlaneRings);
+  const float min2 = params.min_distance_m * params.min_distance_m;
+  const float max2 = params.max_distance_m * params.max_distance_m;
+  const std::size_t n = points.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(points.range_m[i] > 0.0f)) continue;
+    const float x = points.x[i], y = points.y[i];
+    const float r2 = x * x + y * y;
+    if (r2 < min2 || r2 >= max2) continue;
+    const int sector = azimuth_bin(y, x, kPlaneSectors);
+    const int ring = std::min(kPlaneRings - 1, static_cast<int>((std::sqrt(r2) - params.min_distance_m) / ring_m));
+    int32_t& best = bin_best[static_cast<std::size_t>(sector * kPlaneRings + ring)];
+    if (best < 0 || points.z[i] < points.z[static_cast<std::size_t>(best)]) best = static_cast<int32_t>(i);
+  }
+  // The first fit uses only the two nearest populated rings of each sector: the ground the vehicle stands on, so
+  // that a larger raised area further out (sidewalks, a parking deck) cannot pull the plane up to itself.
+  std::array<int32_t, kPlaneBins> nearest{};
+  std::fill(nearest.begin(), nearest.end(), -1);
+  for (int s = 0; s < kPlaneSectors; ++s) {
+    int taken = 0;
+    for (int r = 0; r < kPlaneRings && taken < 2; ++r) {
+      const auto b = static_cast<std::size_t>(s * kPlaneRings + r);
+      if (bin_best[b] >= 0) {
+        nearest[b] = bin_best[b];
+        ++taken;
+      }
+    }
+  }
+  PlaneFit fit = fit_once(points, nearest, PlaneFit{}, 0.0f);
+  constexpr std::array<float, 3> kNearBands{0.25f, 0.12f, 0.06f};
+  for (float band : kNearBands) {
+    if (!fit.valid) break;
+    fit = fit_once(points, nearest, fit, band);
+  }
+  constexpr std::array<float, 3> kAllBands{0.08f, 0.05f, 0.03f};
+  for (float band : kAllBands) {
+    if (!fit.valid) break;
+    fit = fit_once(points, bin_best, fit, band);
+  }
+  if (!fit.valid || fit.inliers < params.min_inliers || fit.nz < std::cos(params.max_tilt_deg * kDegToRad)) {
+    fit.valid = false;
+  }
+  return fit;
+}
+
+MountEstimate mount_from_plane(const PlaneFit& plane) noexcept {
+  MountEstimate m;
+  if (!plane.valid) return m;
+  m.valid = true;
+  m.height_m = plane.d;
+  // Ground normal in the sensor frame = R^T e_z = (-sin p, sin r cos p, cos r cos p) for R = Ry(p) Rx(r).
+  m.pitch_deg = std::asin(std::clamp(-static_cast<double>(plane.nx), -1.0, 1.0)) * 180.0 / std::numbers::pi;
+  m.roll_deg = std::atan2(static_cast<double>(plane.ny), static_cast<double>(plane.nz)) * 180.0 / std::numbers::pi;
+  m.rms_m = plane.rms_m;
+  m.inliers = plane.inliers;
+  return m;
+}
+
+std::array<float, 9> level_rotation(const MountEstimate& mount) noexcept {
+  const double r = mount.roll_deg * std::numbers::pi / 180.0, p = mount.pitch_deg * std::numbers::pi / 180.0;
+  const double cr = std::cos(r), sr = std::sin(r), cp = std::cos(p), sp = std::sin(p);
+  // Ry(p) * Rx(r)
+  return {static_cast<float>(cp), static_cast<float>(sp * sr), static_cast<float>(sp * cr),
+          0.0f,                   static_cast<float>(cr),      static_cast<float>(-sr),
+          static_cast<float>(-sp), static_cast<float>(cp * sr), static_cast<float>(cp * cr)};
+}
+
+void level_points(const PointsView& points, const std::array<float, 9>& m, float height_m, std::span<float> x,
+                  std::span<float> y, std::span<float> z) noexcept {
+  const std::size_t n = points.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const float px = points.x[i], py = points.y[i], pz = points.z[i];
+    x[i] = m[0] * px + m[1] * py + m[2] * pz;
+    y[i] = m[3] * px + m[4] * py + m[5] * pz;
+    z[i] = m[6] * px + m[7] * py + m[8] * pz + height_m;
+  }
+}
+
+bool plane_disagrees(const PlaneFit& plane, const MountCheckParams& params) noexcept {
+  if (!plane.valid) return false;
+  const float height_at_origin = -plane.d / plane.nz;
+  const float tilt_deg = std::acos(std::clamp(plane.nz, -1.0f, 1.0f)) / kDegToRad;
+  return std::fabs(height_at_origin) > params.height_tolerance_m || tilt_deg > params.tilt_tolerance_deg;
+}
+
+}  // namespace drivable::pipeline

@@ -1,0 +1,365 @@
+#include "pipeline/stages/perception.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <utility>
+
+#include "pipeline/stages/elevation_map.h"
+#include "pipeline/stages/grid_output.h"
+#include "pipeline/stages/reachable_area.h"
+
+namespace drivable::pipeline {
+namespace {
+
+std::size_t pixels_of(const Frame& frame) noexcept {
+  return static_cast<std::size_t>(frame.perception.image_rows) * static_cast<std::size_t>(frame.perception.image_cols);
+}
+
+template <typename T>
+std::span<T> head(std::vector<T>& v, std::size_t n) noexcept {
+  return std::span<T>(v.data(), std::min(n, v.size()));
+}
+template <typename T>
+std::span<const T> head(const std::vector<T>& v, std::size_t n) noexcept {
+  return std::span<const T>(v.data(), std::min(n, v.size()));
+}
+
+PointsView scan_points(const Frame& frame) noexcept {
+  const auto& im = frame.scan.image;
+  const std::size_t n = pixels_of(frame);
+  return PointsView{head(im.x, n), head(im.y, n), head(im.z, n), head(im.range_m, n)};
+}
+
+// Farthest distance from the vehicle origin to a grid corner, metres.
+float grid_reach_m(const GridShape& g) noexcept {
+  const float fx = std::max(static_cast<float>(g.vehicle_row), static_cast<float>(g.rows - g.vehicle_row)) * g.cell_m;
+  const float fy = std::max(static_cast<float>(g.vehicle_col), static_cast<float>(g.cols - g.vehicle_col)) * g.cell_m;
+  return std::sqrt(fx * fx + fy * fy);
+}
+
+double tilt_of(double roll_deg, double pitch_deg) noexcept { return std::hypot(roll_deg, pitch_deg); }
+
+}  // namespace
+
+PointsView perception_points(const Frame& frame) noexcept {
+  const auto& b = frame.perception;
+  if (!b.use_levelled) return scan_points(frame);
+  const std::size_t n = pixels_of(frame);
+  return PointsView{head(b.level_x, n), head(b.level_y, n), head(b.level_z, n), head(frame.scan.image.range_m, n)};
+}
+
+// ---------------------------------------------------------------------------------------------------------------- mount
+
+MountStage::MountStage(const config::Config& config, const drivers::ImageGeometry& geometry) {
+  (void)geometry;
+  for (const auto& s : config.sensors) mounts_.push_back(s.mount);
+  reconfigure(config.perception);
+}
+
+void MountStage::reconfigure(const config::PerceptionConfig& perception) noexcept {
+  estimate_enabled_ = perception.estimate_mount;
+}
+
+void MountStage::process(Frame& frame) noexcept {
+  auto& b = frame.perception;
+  const PointsView raw = scan_points(frame);
+  const std::size_t sensor = frame.scan.sensor_id;
+  // A plain copy rather than an optional: avoids a -Wmaybe-uninitialized false positive of g++ 12 at -O3.
+  config::Pose pose{};
+  bool configured = false;
+  if (sensor < mounts_.size() && mounts_[sensor].has_value()) {
+    pose = *mounts_[sensor];
+    configured = true;
+  }
+
+  if (frame.scan.frame == drivers::ScanFrame::kVehicle) {
+    b.use_levelled = false;
+    b.sensor_height_m = configured ? pose.z_m : kAssumedHeightM;
+    b.sensor_tilt_deg = configured ? tilt_of(pose.roll_deg, pose.pitch_deg) : 0.0;
+    if (estimate_enabled_) {
+      const PlaneFit plane = fit_ground_plane(raw, fit_params_, bins_);
+      if (plane.valid) {
+        // The ground as seen in the vehicle frame, expressed as the sensor's height and tilt over it.
+        const MountEstimate ground = mount_from_plane(plane);
+        const double ground_at_sensor =
+            configured ? -(plane.d + plane.nx * pose.x_m + plane.ny * pose.y_m) / plane.nz : 0.0;
+        estimate_.valid = true;
+        estimate_.height_m = b.sensor_height_m - ground_at_sensor;
+        estimate_.roll_deg = (configured ? pose.roll_deg : 0.0) + ground.roll_deg;
+        estimate_.pitch_deg = (configured ? pose.pitch_deg : 0.0) + ground.pitch_deg;
+        estimate_.rms_m = plane.rms_m;
+        estimate_.inliers = plane.inliers;
+        if (plane_disagrees(plane, check_params_)) {
+          ++disagreeing_in_row_;
+          ++estimate_.disagreeing_scans;
+        } else {
+          disagreeing_in_row_ = 0;
+        }
+        estimate_.disagrees = disagreeing_in_row_ >= check_params_.scans_to_flag;
+      }
+    }
+    b.mount = estimate_;
+    return;
+  }
+
+  // Sensor frame: level the points with the estimate (or the configured pose when estimation is off).
+  if (estimate_enabled_) {
+    const PlaneFit plane = fit_ground_plane(raw, fit_params_, bins_);
+    const MountEstimate m = mount_from_plane(plane);
+    if (m.valid && !estimate_.valid) {
+      estimate_ = m;
+    } else if (m.valid) {
+      estimate_.height_m += kSmoothing * (m.height_m - estimate_.height_m);
+      estimate_.roll_deg += kSmoothing * (m.roll_deg - estimate_.roll_deg);
+      estimate_.pitch_deg += kSmoothing * (m.pitch_deg - estimate_.pitch_deg);
+      estimate_.rms_m = m.rms_m;
+      estimate_.inliers = m.inliers;
+    }
+  }
+  MountEstimate use;
+  if (estimate_enabled_ && estimate_.valid) {
+    use = estimate_;
+  } else if (configured) {
+    use.valid = true;
+    use.height_m = pose.z_m;
+    use.roll_deg = pose.roll_deg;
+    use.pitch_deg = pose.pitch_deg;
+  } else {
+    use.height_m = kAssumedHeightM;
+  }
+  level_points(raw, level_rotation(use), static_cast<float>(use.height_m), head(b.level_x, raw.size()),
+               head(b.level_y, raw.size()), head(b.level_z, raw.size()));
+  b.use_levelled = true;
+  b.sensor_height_m = use.height_m;
+  b.sensor_tilt_deg = tilt_of(use.roll_deg, use.pitch_deg);
+  b.mount = estimate_;
+}
+
+// ------------------------------------------------------------------------------------------------------------ elevation
+
+ElevationStage::ElevationStage(const config::Config& config)
+    : obstacle_spread_m_(static_cast<float>(config.perception.obstacle_spread_m)) {}
+
+void ElevationStage::reconfigure(const config::PerceptionConfig& perception) noexcept {
+  obstacle_spread_m_ = static_cast<float>(perception.obstacle_spread_m);
+}
+
+void ElevationStage::process(Frame& frame) noexcept {
+  auto& b = frame.perception;
+  const CellStats stats{b.cell_min_z, b.cell_max_z, b.cell_points};
+  project_points(perception_points(frame), b.grid, head(b.pixel_cell, pixels_of(frame)), stats);
+  classify_cells(stats, obstacle_spread_m_, b.cell_state);
+}
+
+// --------------------------------------------------------------------------------------------------------------- ground
+
+GroundStage::GroundStage(const config::Config& config) : grid_(GridShape::from(config.grid)) {
+  reconfigure(config.perception);
+  low_count_.assign(grid_.cells(), 0);
+  g_a_.assign(grid_.cells(), 0.0f);
+  g_b_.assign(grid_.cells(), 0.0f);
+}
+
+void GroundStage::reconfigure(const config::PerceptionConfig& p) noexcept {
+  params_.height_limit_m = static_cast<float>(p.ground_height_limit_m);
+  params_.low_band_m = static_cast<float>(p.low_point_band_m);
+  params_.point_ground_m = static_cast<float>(p.point_ground_m);
+  params_.offset_near = p.extremum_offset_near;
+  params_.offset_far = p.extremum_offset_far;
+}
+
+void GroundStage::process(Frame& frame) noexcept {
+  auto& b = frame.perception;
+  const PointsView points = perception_points(frame);
+  const auto pixel_cell = head(std::as_const(b.pixel_cell), pixels_of(frame));
+  init_reference(points, pixel_cell, b.cell_state, b.cell_min_z, params_, low_count_, g_a_);
+  dilate_unknown(g_a_, grid_.rows, grid_.cols, b.ground_g, g_b_);  // ground_g serves as scratch here
+  extremum_filter(g_b_, grid_.rows, grid_.cols, params_.offset_near, params_.offset_far, b.ground_g);
+  label_points(points, pixel_cell, b.ground_g, params_, head(b.point_label, pixels_of(frame)), b.cell_ground_points,
+               b.cell_obstacle_points);
+  mark_steps(b.ground_g, grid_.rows, grid_.cols, params_, b.step_cell);
+  const std::size_t n = grid_.cells();
+  for (std::size_t c = 0; c < n; ++c) {
+    b.obstacle_cell[c] = (b.cell_state[c] == static_cast<uint8_t>(CellState::kObstacle) ||
+                          b.cell_obstacle_points[c] > b.cell_ground_points[c])
+                             ? 1
+                             : 0;
+  }
+}
+
+// ----------------------------------------------------------------------------------------------------------------- road
+
+RoadStage::RoadStage(const config::Config& config, const drivers::ImageGeometry& geometry)
+    : grid_(GridShape::from(config.grid)), cols_(geometry.cols) {
+  reconfigure(config.perception);
+  for (int r = 0; r < geometry.rows; ++r) row_elevation_deg_.push_back(geometry.row_elevation_deg[static_cast<std::size_t>(r)]);
+  max_distance_m_ = grid_reach_m(grid_);
+  lut_.build(grid_, kAzimuthBins);
+  const auto pixels = static_cast<std::size_t>(geometry.rows) * static_cast<std::size_t>(geometry.cols);
+  s_dth_.assign(static_cast<std::size_t>(std::max(geometry.rows, 1)), 0.0f);
+  boundary_.assign(2 * static_cast<std::size_t>(kAzimuthBins), 0.0f);
+  gaps_.assign(static_cast<std::size_t>(geometry.cols), 0.0f);
+  index_.assign(static_cast<std::size_t>(geometry.cols), 0);
+  parent_.assign(pixels, 0);
+  size_.assign(pixels, 0);
+  candidate_.assign(pixels, 0);
+  road_labels_.assign(pixels, 0);
+}
+
+void RoadStage::reconfigure(const config::PerceptionConfig& p) noexcept {
+  smoothness_.angle_threshold_rad = static_cast<float>(p.angle_smoothness);
+  smoothness_.neighbours = std::clamp(p.smoothness_neighbours, 1, kMaxSmoothnessNeighbours);
+  distance_factor_ = static_cast<float>(p.distance_smoothness_factor);
+  min_component_ = p.min_road_component;
+  blind_margin_m_ = static_cast<float>(p.blind_radius_margin_m);
+}
+
+void RoadStage::process(Frame& frame) noexcept {
+  auto& b = frame.perception;
+  const int rows = b.image_rows, cols = b.image_cols;
+  if (rows != static_cast<int>(row_elevation_deg_.size()) || cols != cols_) {
+    // Not the geometry this stage was built for: no road this scan (the fusion then relies on M1 and M3).
+    std::fill(b.road_pixel.begin(), b.road_pixel.end(), uint8_t{0});
+    std::fill(b.road_area.begin(), b.road_area.end(), uint8_t{0});
+    return;
+  }
+  const auto height = static_cast<float>(b.sensor_height_m), tilt = static_cast<float>(b.sensor_tilt_deg);
+  distance_thresholds(row_elevation_deg_, cols, height, tilt, distance_factor_, max_distance_m_, s_dth_);
+  const PointsView points = perception_points(frame);
+  // Ground points on a step (kerb) cell are not road and block their neighbours like obstacle points (Eq. 8).
+  const std::size_t pixels = pixels_of(frame);
+  for (std::size_t i = 0; i < pixels; ++i) {
+    const int32_t cell = b.pixel_cell[i];
+    road_labels_[i] = (cell >= 0 && b.step_cell[static_cast<std::size_t>(cell)] &&
+                       b.point_label[i] == static_cast<uint8_t>(PointLabel::kGround))
+                          ? static_cast<uint8_t>(PointLabel::kObstacle)
+                          : b.point_label[i];
+  }
+  road_candidates(points, road_labels_, rows, cols, s_dth_, smoothness_, index_, gaps_, candidate_);
+  const float lowest = row_elevation_deg_.empty() ? 0.0f : *std::min_element(row_elevation_deg_.begin(), row_elevation_deg_.end());
+  const float blind = blind_radius(lowest, height, blind_margin_m_, max_distance_m_);
+  ComponentAnchor anchor;
+  anchor.radius_m = blind + kAnchorReachM;
+  keep_large_components(candidate_, points, kMaxLinkStepM, rows, cols, min_component_, anchor, parent_, size_,
+                        head(b.road_pixel, pixels_of(frame)));
+  road_area(points, head(std::as_const(b.road_pixel), pixels_of(frame)), rows, cols, lut_, blind, boundary_,
+            b.road_area);
+}
+
+// ------------------------------------------------------------------------------------------------------------ reachable
+
+ReachableStage::ReachableStage(const config::Config& config)
+    : grid_(GridShape::from(config.grid)), half_(grid_.half()) {
+  lut_.build(half_, kAzimuthBins);
+  boundary_.assign(static_cast<std::size_t>(kAzimuthBins), 0.0f);
+  const std::size_t n = half_.cells();
+  for (auto* v : {&ground_, &obstacle_, &mask_, &closed_, &reach_, &visited_, &scratch_}) v->assign(n, 0);
+  queue_.assign(n, 0);
+  const auto side = static_cast<std::size_t>(2 * static_cast<int>(kMaxClosingCells) + 1);
+  offsets_.assign(side * side, {0, 0});
+  reconfigure(config.perception);
+}
+
+void ReachableStage::reconfigure(const config::PerceptionConfig& p) noexcept {
+  const float radius_cells = std::min(kMaxClosingCells, static_cast<float>(p.obstacle_closing_m) / half_.cell_m);
+  offset_count_ = fill_disc_offsets(radius_cells, offsets_);
+}
+
+void ReachableStage::process(Frame& frame) noexcept {
+  auto& b = frame.perception;
+  // Step 1: mask from the ground cells.
+  for (std::size_t c = 0; c < grid_.cells(); ++c) b.reach_mask[c] = b.cell_state[c] == static_cast<uint8_t>(CellState::kGround) ? 1 : 0;
+  downsample_any(b.reach_mask, grid_, ground_, half_);
+  line_mask(ground_, lut_, boundary_, mask_);
+  close_mask(mask_, half_.rows, half_.cols, scratch_);
+  // Step 2: obstacles clustered and closed.
+  // Obstacles for reachability: obstacle cells and steps (kerbs).
+  for (std::size_t c = 0; c < grid_.cells(); ++c) b.reach_mask[c] = (b.obstacle_cell[c] | b.step_cell[c]) ? 1 : 0;
+  downsample_any(b.reach_mask, grid_, obstacle_, half_);
+  close_obstacles(obstacle_, half_, std::span<const std::pair<int, int>>(offsets_.data(), offset_count_), visited_,
+                  queue_, closed_);
+  // Step 3: forward flood fill, then back to full resolution.
+  forward_flood_fill(mask_, closed_, half_, queue_, reach_);
+  upsample(reach_, half_, b.reachable, grid_);
+  upsample(mask_, half_, b.reach_mask, grid_);
+}
+
+// --------------------------------------------------------------------------------------------------------------- fusion
+
+FusionStage::FusionStage(const config::Config& config) : grid_(GridShape::from(config.grid)) {
+  reconfigure(config.perception);
+  current_ = Posteriors::uniform(kInitialRight);
+  history_[0] = current_;
+  history_size_ = 1;
+  history_next_ = 1 % window_;
+  previous_.assign(grid_.cells(), 0);
+}
+
+void FusionStage::reconfigure(const config::PerceptionConfig& p) noexcept {
+  method_ = p.fusion;
+  lambda_ = p.fusion_lambda;
+  min_p_ = p.posterior_min;
+  max_p_ = p.posterior_max;
+  window_ = std::clamp(p.posterior_window, 1, kMaxWindow);
+  if (history_size_ > window_) {
+    history_size_ = window_;
+    history_next_ = 0;
+  }
+  history_next_ %= window_;
+}
+
+void FusionStage::process(Frame& frame) noexcept {
+  auto& b = frame.perception;
+  if (has_previous_) {
+    move_previous(previous_, grid_, PlanarMotion::between(previous_pose_, frame.pose), b.previous_moved);
+  } else {
+    std::fill(b.previous_moved.begin(), b.previous_moved.end(), uint8_t{0});
+  }
+  if (method_ == config::FusionMethod::kBayes) {
+    FusionCounts counts;
+    bayes_decide(b.previous_moved, b.road_area, b.reachable, current_, lambda_, b.drivable, b.drivable_probability,
+                 counts);
+    history_[static_cast<std::size_t>(history_next_)] = estimate_posteriors(counts, min_p_, max_p_);
+    history_next_ = (history_next_ + 1) % window_;
+    history_size_ = std::min(history_size_ + 1, window_);
+    current_ = mean_posteriors(std::span<const Posteriors>(history_.data(), static_cast<std::size_t>(history_size_)));
+  } else {
+    const int v_th = method_ == config::FusionMethod::kVote2 ? 2 : 3;
+    vote_decide(b.previous_moved, b.road_area, b.reachable, v_th, b.drivable, b.drivable_probability);
+  }
+  std::copy(b.drivable.begin(), b.drivable.end(), previous_.begin());
+  previous_pose_ = frame.pose;
+  has_previous_ = true;
+}
+
+// ----------------------------------------------------------------------------------------------------------------- grid
+
+GridStage::GridStage(const config::Config& config)
+    : height_limit_m_(static_cast<float>(config.perception.ground_height_limit_m)) {}
+
+void GridStage::reconfigure(const config::PerceptionConfig& p) noexcept {
+  height_limit_m_ = static_cast<float>(p.ground_height_limit_m);
+}
+
+void GridStage::process(Frame& frame) noexcept { write_output_grid(frame.perception, height_limit_m_, frame.grid); }
+
+// ---------------------------------------------------------------------------------------------------------------- chain
+
+StageList make_perception_stages(const config::Config& config, const drivers::ImageGeometry& geometry) {
+  StageList stages;
+  stages.push_back(std::make_unique<MountStage>(config, geometry));
+  stages.push_back(std::make_unique<ElevationStage>(config));
+  stages.push_back(std::make_unique<GroundStage>(config));
+  stages.push_back(std::make_unique<RoadStage>(config, geometry));
+  stages.push_back(std::make_unique<ReachableStage>(config));
+  stages.push_back(std::make_unique<FusionStage>(config));
+  stages.push_back(std::make_unique<GridStage>(config));
+  return stages;
+}
+
+void run_stages(StageList& stages, Frame& frame) noexcept {
+  for (auto& stage : stages) stage->process(frame);
+}
+
+}  // namespace drivable::pipeline

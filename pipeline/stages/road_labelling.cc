@@ -1,0 +1,328 @@
+#include "pipeline/stages/road_labelling.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
+
+namespace drivable::pipeline {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr float kPi = std::numbers::pi_v<float>;
+constexpr float kDegToRad = kPi / 180.0f;
+// Beams that point down by less than this never meet the ground within a useful distance.
+constexpr float kMinDepressionDeg = 0.2f;
+
+// 1 / sqrt(v) for v > 0: the SSE estimate (12 bits) refined by one Newton step (about 23 bits), several times
+// cheaper than a square root and a division on the per-pixel path of Eq. 9.
+float inv_sqrt(float v) noexcept {
+#if defined(__SSE__)
+  const float y = _mm_cvtss_f32(_mm_rsqrt_ss(_mm_set_ss(v)));
+  return y * (1.5f - 0.5f * v * y * y);
+#else
+  return 1.0f / std::sqrt(v);
+#endif
+}
+
+// acos with an error below 1e-4 rad: Abramowitz & Stegun 4.4.45 on [0, 1], mirrored for negative arguments.
+float fast_acos(float x) noexcept {
+  const float a = std::min(std::fabs(x), 1.0f);
+  const float one_minus = 1.0f - a;
+  const float root = one_minus > 0.0f ? one_minus * inv_sqrt(one_minus) : 0.0f;
+  const float r = root * (1.5707288f + a * (-0.2121144f + a * (0.0742610f - 0.0187293f * a)));
+  return x < 0.0f ? kPi - r : r;
+}
+
+float distance(const PointsView& p, std::size_t a, std::size_t b) noexcept {
+  const float dx = p.x[a] - p.x[b], dy = p.y[a] - p.y[b], dz = p.z[a] - p.z[b];
+  return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+// Population variance of gaps[0..n); +inf when fewer than two gaps (fewer than three points).
+float gap_variance(const float* gaps, int n) noexcept {
+  if (n < 2) return kInf;
+  float sum = 0.0f;
+  for (int k = 0; k < n; ++k) sum += gaps[k];
+  const float mean = sum / static_cast<float>(n);
+  float acc = 0.0f;
+  for (int k = 0; k < n; ++k) acc += (gaps[k] - mean) * (gaps[k] - mean);
+  return acc / static_cast<float>(n);
+}
+
+// Eq. 9 given the neighbours (nearest first) and the gaps between consecutive neighbours of each side.
+Smoothness smoothness_core(const PointsView& p, std::size_t centre, const int32_t* left, int n_left,
+                           const int32_t* right, int n_right, const float* left_gaps, const float* right_gaps) noexcept {
+  Smoothness s;
+  s.s_d = std::sqrt(std::min(gap_variance(left_gaps, n_left - 1), gap_variance(right_gaps, n_right - 1)));
+  const int pairs = std::min(n_left, n_right);
+  if (pairs == 0) {
+    s.s_a = kInf;
+    return s;
+  }
+  const float cx = p.x[centre], cy = p.y[centre], cz = p.z[centre];
+  // Gather first, then a branch-free loop the compiler can vectorise.
+  std::array<float, kMaxSmoothnessNeighbours> ax, ay, az, bx, by, bz;  // first `pairs` entries used
+  for (int k = 0; k < pairs; ++k) {
+    const auto l = static_cast<std::size_t>(left[k]), r = static_cast<std::size_t>(right[k]);
+    const auto uk = static_cast<std::size_t>(k);
+    ax[uk] = p.x[l] - cx;
+    ay[uk] = p.y[l] - cy;
+    az[uk] = p.z[l] - cz;
+    bx[uk] = p.x[r] - cx;
+    by[uk] = p.y[r] - cy;
+    bz[uk] = p.z[r] - cz;
+  }
+  float angle_sum = 0.0f;
+  for (int k = 0; k < pairs; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    const float norms2 = (ax[uk] * ax[uk] + ay[uk] * ay[uk] + az[uk] * az[uk]) *
+                         (bx[uk] * bx[uk] + by[uk] * by[uk] + bz[uk] * bz[uk]);
+    const float dot = ax[uk] * bx[uk] + ay[uk] * by[uk] + az[uk] * bz[uk];
+    const float cosine = norms2 > 0.0f ? dot * inv_sqrt(norms2) : 1.0f;
+    angle_sum += fast_acos(cosine);
+  }
+  s.s_a = kPi - angle_sum / static_cast<float>(pairs);
+  return s;
+}
+
+// The rise from a to b is steeper than `slope` (tan) plus `tolerance_m`.
+bool too_steep(const PointsView& p, std::size_t a, std::size_t b, float slope, float tolerance_m) noexcept {
+  const float dx = p.x[a] - p.x[b], dy = p.y[a] - p.y[b];
+  return std::fabs(p.z[a] - p.z[b]) > slope * std::sqrt(dx * dx + dy * dy) + tolerance_m;
+}
+
+bool is_ground(uint8_t label) noexcept { return label == static_cast<uint8_t>(PointLabel::kGround); }
+bool blocks_road(uint8_t label) noexcept { return label == static_cast<uint8_t>(PointLabel::kObstacle); }
+
+int find_root(std::span<int32_t> parent, int32_t i) noexcept {
+  while (parent[static_cast<std::size_t>(i)] != i) {
+    const auto ui = static_cast<std::size_t>(i);
+    parent[ui] = parent[static_cast<std::size_t>(parent[ui])];  // path halving
+    i = parent[ui];
+  }
+  return i;
+}
+
+void unite(std::span<int32_t> parent, int32_t a, int32_t b) noexcept {
+  const int32_t ra = find_root(parent, a), rb = find_root(parent, b);
+  if (ra == rb) return;
+  // The smaller index becomes the root, so the result does not depend on the visiting order.
+  if (ra < rb) {
+    parent[static_cast<std::size_t>(rb)] = ra;
+  } else {
+    parent[static_cast<std::size_t>(ra)] = rb;
+  }
+}
+
+}  // namespace
+
+float flat_ground_distance(float elevation_deg, float height_m, float max_distance_m) noexcept {
+  if (elevation_deg > -kMinDepressionDeg || height_m <= 0.0f) return max_distance_m;
+  return std::min(max_distance_m, height_m / std::tan(-elevation_deg * kDegToRad));
+}
+
+void distance_thresholds(std::span<const float> row_elevation_deg, int cols, float height_m, float tilt_deg,
+                         float factor, float max_distance_m, std::span<float> s_dth) noexcept {
+  const float step_rad = 2.0f * kPi / static_cast<float>(std::max(cols, 1));
+  for (std::size_t r = 0; r < row_elevation_deg.size(); ++r) {
+    const float e = row_elevation_deg[r];
+    const float d = std::max(flat_ground_distance(e - tilt_deg, height_m, max_distance_m),
+                             flat_ground_distance(e + tilt_deg, height_m, max_distance_m));
+    s_dth[r] = factor * d * step_rad;
+  }
+}
+
+float blind_radius(float lowest_elevation_deg, float height_m, float margin_m, float max_distance_m) noexcept {
+  return flat_ground_distance(lowest_elevation_deg, height_m, max_distance_m) + margin_m;
+}
+
+Smoothness beam_smoothness(const PointsView& points, int32_t centre, std::span<const int32_t> left,
+                           std::span<const int32_t> right) noexcept {
+  std::array<float, kMaxSmoothnessNeighbours> left_gaps{}, right_gaps{};
+  const int n_left = std::min(static_cast<int>(left.size()), kMaxSmoothnessNeighbours);
+  const int n_right = std::min(static_cast<int>(right.size()), kMaxSmoothnessNeighbours);
+  for (int k = 0; k + 1 < n_left; ++k) {
+    left_gaps[static_cast<std::size_t>(k)] =
+        distance(points, static_cast<std::size_t>(left[static_cast<std::size_t>(k)]), static_cast<std::size_t>(left[static_cast<std::size_t>(k + 1)]));
+  }
+  for (int k = 0; k + 1 < n_right; ++k) {
+    right_gaps[static_cast<std::size_t>(k)] =
+        distance(points, static_cast<std::size_t>(right[static_cast<std::size_t>(k)]), static_cast<std::size_t>(right[static_cast<std::size_t>(k + 1)]));
+  }
+  return smoothness_core(points, static_cast<std::size_t>(centre), left.data(), n_left, right.data(), n_right,
+                         left_gaps.data(), right_gaps.data());
+}
+
+int road_candidates(const PointsView& points, std::span<const uint8_t> point_label, int rows, int cols,
+                    std::span<const float> s_dth, const SmoothnessParams& params, std::span<int32_t> index_scratch,
+                    std::span<float> gap_scratch, std::span<uint8_t> candidate) noexcept {
+  std::fill(candidate.begin(), candidate.end(), uint8_t{0});
+  const int window = std::clamp(params.neighbours, 1, kMaxSmoothnessNeighbours);
+  const float max_slope = std::tan(params.max_slope_deg * kDegToRad);
+  int count = 0;
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
+    // The ground points of this beam in column order, and the gap from each to the next (circular).
+    int m = 0;
+    for (int c = 0; c < cols; ++c) {
+      if (is_ground(point_label[row0 + static_cast<std::size_t>(c)])) index_scratch[static_cast<std::size_t>(m++)] = c;
+    }
+    if (m < 2) continue;
+    // Integer modulo is slow on this path: indices wrap by one compare instead.
+    const auto wrap = [](int v, int n) noexcept { return v < 0 ? v + n : (v >= n ? v - n : v); };
+    for (int k = 0; k < m; ++k) {
+      const auto a = row0 + static_cast<std::size_t>(index_scratch[static_cast<std::size_t>(k)]);
+      const auto b = row0 + static_cast<std::size_t>(index_scratch[static_cast<std::size_t>(wrap(k + 1, m))]);
+      gap_scratch[static_cast<std::size_t>(k)] = distance(points, a, b);
+    }
+    for (int k = 0; k < m; ++k) {
+      const int c = index_scratch[static_cast<std::size_t>(k)];
+      const std::size_t i = row0 + static_cast<std::size_t>(c);
+      // Eq. 8 on the four range-map neighbours (a neighbour without a point in the grid does not count).
+      const uint8_t up = r + 1 < rows ? point_label[i + static_cast<std::size_t>(cols)] : uint8_t{0};
+      const uint8_t down = r > 0 ? point_label[i - static_cast<std::size_t>(cols)] : uint8_t{0};
+      const uint8_t left_label = point_label[row0 + static_cast<std::size_t>(wrap(c - 1, cols))];
+      const uint8_t right_label = point_label[row0 + static_cast<std::size_t>(wrap(c + 1, cols))];
+      if (blocks_road(up) || blocks_road(down) || blocks_road(left_label) || blocks_road(right_label)) continue;
+      if ((is_ground(up) && too_steep(points, i, i + static_cast<std::size_t>(cols), max_slope, params.slope_tolerance_m)) ||
+          (is_ground(down) && too_steep(points, i, i - static_cast<std::size_t>(cols), max_slope, params.slope_tolerance_m))) {
+        continue;
+      }
+
+      // Not value-initialised: only the first n_left / n_right entries are written and read (this runs per pixel).
+      std::array<int32_t, kMaxSmoothnessNeighbours> left, right;
+      std::array<float, kMaxSmoothnessNeighbours> left_gaps, right_gaps;
+      int n_left = 0, n_right = 0;
+      for (int j = 1; j < m && n_left < window; ++j) {
+        const int kk = wrap(k - j, m);
+        const int col = index_scratch[static_cast<std::size_t>(kk)];
+        if (wrap(c - col, cols) > window) break;
+        left[static_cast<std::size_t>(n_left)] = static_cast<int32_t>(row0) + col;
+        // Gap between this left neighbour and the next one further left.
+        left_gaps[static_cast<std::size_t>(n_left)] = gap_scratch[static_cast<std::size_t>(wrap(kk - 1, m))];
+        ++n_left;
+      }
+      for (int j = 1; j < m && n_right < window; ++j) {
+        const int kk = wrap(k + j, m);
+        const int col = index_scratch[static_cast<std::size_t>(kk)];
+        if (wrap(col - c, cols) > window) break;
+        right[static_cast<std::size_t>(n_right)] = static_cast<int32_t>(row0) + col;
+        right_gaps[static_cast<std::size_t>(n_right)] = gap_scratch[static_cast<std::size_t>(kk)];
+        ++n_right;
+      }
+      const Smoothness s =
+          smoothness_core(points, i, left.data(), n_left, right.data(), n_right, left_gaps.data(), right_gaps.data());
+      if (s.s_d < s_dth[static_cast<std::size_t>(r)] && s.s_a < params.angle_threshold_rad) {
+        candidate[i] = 1;
+        ++count;
+      }
+    }
+  }
+  return count;
+}
+
+int keep_large_components(std::span<const uint8_t> candidate, const PointsView& points, float max_step_m, int rows,
+                          int cols, int min_pixels, const ComponentAnchor& anchor, std::span<int32_t> parent,
+                          std::span<int32_t> size, std::span<uint8_t> road) noexcept {
+  const std::span<const float> z = points.z;
+  const auto linked = [&](int32_t a, int32_t b) noexcept {
+    return candidate[static_cast<std::size_t>(b)] &&
+           std::fabs(z[static_cast<std::size_t>(a)] - z[static_cast<std::size_t>(b)]) <= max_step_m;
+  };
+  const std::size_t n = candidate.size();
+  for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<int32_t>(i);
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      const int32_t i = r * cols + c;
+      if (!candidate[static_cast<std::size_t>(i)]) continue;
+      const int32_t right = r * cols + (c + 1 == cols ? 0 : c + 1);
+      if (linked(i, right)) unite(parent, i, right);
+      if (r + 1 < rows && linked(i, i + cols)) unite(parent, i, i + cols);
+    }
+  }
+  // size[root] counts the pixels; the anchored flag rides in a high bit.
+  constexpr int32_t kAnchored = 1 << 30;
+  std::fill(size.begin(), size.end(), 0);
+  const float r2 = anchor.radius_m * anchor.radius_m;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!candidate[i]) continue;
+    int32_t& s = size[static_cast<std::size_t>(find_root(parent, static_cast<int32_t>(i)))];
+    ++s;
+    if (std::fabs(z[i]) <= anchor.band_m && points.x[i] * points.x[i] + points.y[i] * points.y[i] <= r2) s |= kAnchored;
+  }
+  bool any_anchored = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int32_t s = size[i];
+    if ((s & kAnchored) && (s & ~kAnchored) >= min_pixels) any_anchored = true;
+  }
+  int kept = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    bool keep = false;
+    if (candidate[i]) {
+      const int32_t s = size[static_cast<std::size_t>(find_root(parent, static_cast<int32_t>(i)))];
+      keep = (s & ~kAnchored) >= min_pixels && (!any_anchored || (s & kAnchored));
+    }
+    road[i] = keep ? 1 : 0;
+    kept += keep ? 1 : 0;
+  }
+  return kept;
+}
+
+void road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
+               float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area) noexcept {
+  const auto bins_u = static_cast<std::size_t>(lut.bins);
+  const std::span<float> boundary = scratch.first(bins_u);
+  const std::span<float> blind = scratch.subspan(bins_u, bins_u);
+  std::fill(boundary.begin(), boundary.end(), 0.0f);
+  std::fill(blind.begin(), blind.end(), blind_radius_m);
+  for (int c = 0; c < cols; ++c) {
+    float reach2 = 0.0f;
+    std::size_t far = 0;
+    bool first = true;
+    for (int r = 0; r < rows; ++r) {
+      const std::size_t i = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
+      if (!(points.range_m[i] > 0.0f)) continue;
+      if (first) {
+        first = false;
+        const auto b = static_cast<std::size_t>(azimuth_bin(points.y[i], points.x[i], lut.bins));
+        blind[b] = std::min(blind[b], std::hypot(points.x[i], points.y[i]));
+      }
+      if (!road[i]) break;
+      const float d2 = points.x[i] * points.x[i] + points.y[i] * points.y[i];
+      if (d2 > reach2) {
+        reach2 = d2;
+        far = i;
+      }
+    }
+    if (reach2 <= 0.0f) continue;
+    const auto b = static_cast<std::size_t>(azimuth_bin(points.y[far], points.x[far], lut.bins));
+    boundary[b] = std::max(boundary[b], std::sqrt(reach2));
+  }
+  // "Connected end to end": a short run of empty bins takes the nearer of the two bins that enclose it.
+  const int bins = lut.bins;
+  for (int b = 0; b < bins; ++b) {
+    if (boundary[static_cast<std::size_t>(b)] > 0.0f) continue;
+    int prev = 1, next = 1;
+    while (prev <= kRoadGapBins && boundary[static_cast<std::size_t>((b - prev + bins) % bins)] == 0.0f) ++prev;
+    while (next <= kRoadGapBins && boundary[static_cast<std::size_t>((b + next) % bins)] == 0.0f) ++next;
+    if (prev + next - 1 <= kRoadGapBins) {
+      // Reads only bins that were non-empty before this pass started at b (prev side may be a bridged bin: it is
+      // never larger than the original ends, so the result does not grow across passes).
+      boundary[static_cast<std::size_t>(b)] = std::min(boundary[static_cast<std::size_t>((b - prev + bins) % bins)],
+                                                       boundary[static_cast<std::size_t>((b + next) % bins)]);
+    }
+  }
+  const std::size_t cells = area.size();
+  for (std::size_t c = 0; c < cells; ++c) {
+    const float d = lut.distance_m[c];
+    area[c] = (d <= blind[lut.bin[c]] || d <= boundary[lut.bin[c]]) ? 1 : 0;
+  }
+}
+
+}  // namespace drivable::pipeline

@@ -1,0 +1,88 @@
+// Road labelling on the range map (double-projection paper, Section 4): the ground-model constraint on a point and
+// its four range-map neighbours (Eq. 8), the distance and angle smoothness along the beam (Eq. 9), connected
+// components on the range map (large ones are road), and the road area M2 in the grid with the blind circle
+// (Fig. 7). Range-map index = row * cols + col, rows = beams by ascending elevation, columns wrap around.
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include "pipeline/stages/elevation_map.h"
+#include "pipeline/stages/polar.h"
+
+namespace drivable::pipeline {
+
+struct SmoothnessParams {
+  float angle_threshold_rad = 0.75f;  // S_ath
+  int neighbours = 10;                // columns searched on each side of the point for L and R
+  // Extension (docs/perception.md): the point and its ground neighbours in the beams above and below must lie on a
+  // surface no steeper than this, which removes the faces of curbs and kerb-like steps.
+  float max_slope_deg = 15.0f;
+  float slope_tolerance_m = 0.02f;
+};
+
+// Extension (docs/perception.md): two range-map neighbours are connected only when their heights differ by at most
+// this, so a road and a raised sidewalk beside it do not merge through the beams that see both.
+inline constexpr float kMaxLinkStepM = 0.1f;
+
+// Horizontal distance (metres) at which a beam of elevation `elevation_deg` meets flat ground `height_m` below the
+// sensor; `max_distance_m` for beams that do not point down enough to meet it within that distance.
+[[nodiscard]] float flat_ground_distance(float elevation_deg, float height_m, float max_distance_m) noexcept;
+
+// Per-beam S_dth (metres): `factor` times the spacing of two adjacent measurements (one column apart) of the beam on
+// flat ground, for a sensor `height_m` above the ground and tilted up to `tilt_deg` (the larger spacing of the
+// beam's elevation +- tilt is used).
+void distance_thresholds(std::span<const float> row_elevation_deg, int cols, float height_m, float tilt_deg,
+                         float factor, float max_distance_m, std::span<float> s_dth) noexcept;
+
+// Blind circle radius (metres): where the lowest beam of a level sensor meets the ground, plus `margin_m`.
+// (A tilted sensor sees nearer on one side and farther on the other; road_area clips the circle per direction.)
+[[nodiscard]] float blind_radius(float lowest_elevation_deg, float height_m, float margin_m,
+                                 float max_distance_m) noexcept;
+
+// Eq. 9 for one point given its ground neighbours on each side, nearest first (left[k], right[k] are pixel indices).
+// s_d is the smaller standard deviation of the gaps between consecutive neighbours of one side (a side with fewer
+// than three points does not count; +inf when neither has three); s_a = pi - mean angle between p->L_n and p->R_n
+// over n < min(n_l, n_r) (+inf when a side is empty). The paper's s_d is a variance; its threshold is a distance,
+// so the standard deviation is compared (docs/perception.md).
+struct Smoothness {
+  float s_d = 0.0f;
+  float s_a = 0.0f;
+};
+Smoothness beam_smoothness(const PointsView& points, int32_t centre, std::span<const int32_t> left,
+                           std::span<const int32_t> right) noexcept;
+
+// Road candidates: the pixel and each of its four range-map neighbours that has a point inside the grid are
+// ground (Eq. 8 is Eq. 4 with the same model), s_d < s_dth[row], s_a < S_ath (Eq. 9), and the slope to the ground
+// neighbours in the beams above and below stays within params.max_slope_deg.
+// `index_scratch` and `gap_scratch` hold cols entries each. Returns the number of candidates.
+inline constexpr int kMaxSmoothnessNeighbours = 32;  // upper bound of SmoothnessParams::neighbours
+int road_candidates(const PointsView& points, std::span<const uint8_t> point_label, int rows, int cols,
+                    std::span<const float> s_dth, const SmoothnessParams& params, std::span<int32_t> index_scratch,
+                    std::span<float> gap_scratch, std::span<uint8_t> candidate) noexcept;
+
+// Extension (docs/perception.md): a road component must reach the ground the vehicle stands on, i.e. contain a point
+// within `radius_m` of the vehicle origin whose height is within `band_m` of z = 0 (when no large component does,
+// every large component is kept, as in the paper).
+struct ComponentAnchor {
+  float radius_m = 10.0f;
+  float band_m = 0.06f;
+};
+
+// 4-connected components of the candidates on the range map (columns wrap; neighbours whose z differ by more than
+// `max_step_m` are not connected); pixels of components with at least `min_pixels` pixels that touch the anchor
+// become road. `parent` and `size` are scratch of rows * cols entries. Returns the road pixels.
+int keep_large_components(std::span<const uint8_t> candidate, const PointsView& points, float max_step_m, int rows,
+                          int cols, int min_pixels, const ComponentAnchor& anchor, std::span<int32_t> parent,
+                          std::span<int32_t> size, std::span<uint8_t> road) noexcept;
+
+// Road area M2 ("road points connected end to end", Fig. 7): in every range-map column the road points met from the
+// lowest beam upwards until the first return that is not road (a kerb face, an obstacle) give the column's reach;
+// per azimuth bin the farthest reach (runs of up to kRoadGapBins empty bins take the nearer of their two ends);
+// every cell up to that distance, plus the blind circle clipped per bin to the nearest return of the bin (with a
+// tilted sensor the unseen area is not a circle; docs/perception.md). `scratch` has 2 * lut.bins entries.
+inline constexpr int kRoadGapBins = 3;
+void road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
+               float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area) noexcept;
+
+}  // namespace drivable::pipeline

@@ -1,0 +1,202 @@
+// Round trip per Leishen model: known returns -> Leishen encoder -> family loop / decoder + ScanAssembler.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "drivers/leishen/leishen.h"
+#include "drivers/leishen/leishen_core.h"
+#include "drivers/leishen/leishen_layout.h"
+#include "test/drivers/robosense/decoder_test_support.h"
+
+namespace drivable::drivers {
+namespace {
+
+using test_support::FramePool;
+using test_support::Recorder;
+using test_support::Scene;
+
+struct Case {
+  std::string model;
+  bool dual = false;
+};
+
+std::string case_name(const ::testing::TestParamInfo<Case>& info) {
+  std::string name = info.param.model + (info.param.dual ? "_dual" : "_single");
+  for (char& c : name) {
+    if (c == '-') c = '_';
+  }
+  return name;
+}
+
+const SensorModel& model_named(const std::string& id) {
+  for (const SensorModel* m : leishen_models()) {
+    if (m->id == id) return *m;
+  }
+  throw std::runtime_error("no model " + id);
+}
+
+Scene scene_for(const SensorModel& m, int rotations_x100) {
+  Scene s;
+  s.lasers = m.lasers;
+  s.period_us = m.group_period_us;
+  s.step_deg = 360.0 * 600.0 / 60.0 * m.group_period_us * 1e-6;  // 600 rpm: 0.18 deg per 50 us sequence
+  s.groups = static_cast<int>(360.0 / s.step_deg * rotations_x100 / 100.0);
+  s.max_range_m = m.max_range_m;
+  return s;
+}
+
+double wrap_diff_deg(double a, double b) {
+  double d = std::fmod(a - b, 360.0);
+  if (d > 180.0) d -= 360.0;
+  if (d < -180.0) d += 360.0;
+  return d;
+}
+
+class LeishenRoundTrip : public ::testing::TestWithParam<Case> {};
+
+TEST_P(LeishenRoundTrip, ReturnsComeBackExactlyWithinResolution) {
+  const SensorModel& m = model_named(GetParam().model);
+  const bool dual = GetParam().dual;
+  const LsLayout& layout = leishen_layout(m);
+  Scene scene = scene_for(m, 30);  // a third of a rotation across the 360 -> 0 wrap
+  scene.start_deg = 330.0;
+  auto encoder = make_leishen_encoder(m, m.nominal, dual);
+  const auto packets = scene.encode(*encoder, dual, true);
+
+  DecoderOptions options;
+  options.sensor_time = true;
+  options.dual_layers = true;
+  LeishenCore core(m, m.nominal, options);
+  Recorder rec;
+  for (const auto& p : packets) {
+    const int64_t host = p.time_ns + 300'000;
+    const PacketError e = p.port == m.aux_port ? core.decode_difop(p.payload, host) : core.decode(p.payload, host, rec);
+    ASSERT_EQ(e, PacketError::kNone) << to_string(e);
+  }
+  EXPECT_EQ(core.return_mode(), dual ? ReturnMode::kDual : ReturnMode::kStrongest);
+  EXPECT_EQ(core.calibration().nominal, !layout.difop_angles);  // V3.0 takes its angles from the DIFOP
+
+  std::size_t expected = 0;
+  for (int g = 0; g < scene.groups; ++g) {
+    for (int l = 0; l < m.lasers; ++l) expected += scene.range_of(g, l) > 0.0f ? (dual ? 2 : 1) : 0;
+  }
+  ASSERT_EQ(rec.returns.size(), expected);
+
+  const double deg_per_us = scene.step_deg / scene.period_us;
+  const double theta0 = layout.lens_theta0_deg * std::numbers::pi / 180.0;
+  for (const Return& r : rec.returns) {
+    ASSERT_LT(r.laser, m.lasers);
+    const LaserCalibration& cal = m.nominal.laser[r.laser];
+    const double firing_us = cal.firing_offset_us;
+    const double t_us = static_cast<double>(r.time_ns - scene.t0_ns) * 1e-3 - firing_us;
+    const int g = static_cast<int>(std::lround(t_us / scene.period_us));
+    ASSERT_GE(g, 0);
+    ASSERT_LT(g, scene.groups);
+    // V3.0 carries microseconds, V4.0 nanoseconds.
+    EXPECT_NEAR(static_cast<double>(r.time_ns - scene.time_of(g)) * 1e-3, firing_us, layout.v4 ? 0.01 : 1.0);
+    const float want = r.layer == 0 ? scene.range_of(g, r.laser) : scene.second_range_of(g, r.laser);
+    EXPECT_NEAR(r.range_m, want, m.distance_unit_m / 2 + 1e-4) << "group " << g << " laser " << r.laser;
+    EXPECT_EQ(r.intensity, r.layer == 0 ? scene.intensity_of(g, r.laser) : scene.second_intensity_of(g, r.laser));
+    const double az = scene.azimuth_of(g) + deg_per_us * firing_us + cal.azimuth_offset_deg;
+    EXPECT_NEAR(wrap_diff_deg(r.azimuth_deg, az), 0.0, 0.03) << "group " << g << " laser " << r.laser;
+    // Spec §4.5 (LS2 X-forward): x = d cos(w) cos(t) + R cos(t0 - t), y = -d cos(w) sin(t) + R sin(t0 - t).
+    const double w = cal.elevation_deg * std::numbers::pi / 180.0;
+    const double t = az * std::numbers::pi / 180.0;
+    const double tol = want * 0.035 * std::numbers::pi / 180.0 + 0.005;
+    EXPECT_NEAR(r.x, want * std::cos(w) * std::cos(t) + layout.lens_r_m * std::cos(theta0 - t), tol);
+    EXPECT_NEAR(r.y, -want * std::cos(w) * std::sin(t) + layout.lens_r_m * std::sin(theta0 - t), tol);
+    EXPECT_NEAR(r.z, want * std::sin(w), 0.005);
+  }
+}
+
+TEST_P(LeishenRoundTrip, AssemblesOneRotationPerWrapWithRowsByElevation) {
+  const SensorModel& m = model_named(GetParam().model);
+  const bool dual = GetParam().dual;
+  Scene scene = scene_for(m, 130);
+  scene.start_deg = 300.0;  // a partial rotation, a full one, a partial one
+  auto encoder = make_leishen_encoder(m, m.nominal, dual);
+  const auto packets = scene.encode(*encoder, dual, true);
+
+  DecoderOptions options;
+  options.dual_layers = dual;
+  auto decoder = make_leishen_decoder(m, m.nominal, options);
+  const ImageGeometry geometry = make_geometry(decoder->calibration(), m.columns_at(600.0), dual ? 2 : 1);
+  FramePool pool(geometry, 3);
+  AssemblerOptions ao;
+  ao.groups_per_packet = m.groups_per_packet;
+  ScanAssembler assembler(geometry, ao, pool);
+  int64_t host = 0;
+  for (const auto& p : packets) {
+    host = p.time_ns + 600'000;
+    const PacketError e =
+        p.port == m.aux_port ? decoder->decode_aux(p.payload, host) : decoder->decode(p.payload, host, assembler);
+    ASSERT_EQ(e, PacketError::kNone);
+  }
+  assembler.flush(host);
+  ASSERT_EQ(pool.published.size(), 3u);
+  EXPECT_FALSE(pool.published[0].complete);
+  EXPECT_TRUE(pool.published[1].complete);
+  EXPECT_FALSE(pool.published[2].complete);
+  const auto& ac = assembler.counters();
+  EXPECT_LT(static_cast<double>(ac.pixel_collisions), 0.005 * static_cast<double>(decoder->counters().points));
+  const Scan& full = pool.published[1];
+  const double per_rotation = static_cast<double>(decoder->counters().points) * 100.0 / 130.0;
+  EXPECT_NEAR(static_cast<double>(full.points), per_rotation, 0.02 * per_rotation);
+  const RangeImage& im = full.image;
+  for (int row = 1; row < im.rows; ++row) {
+    EXPECT_LT(im.row_elevation_deg[static_cast<std::size_t>(row - 1)],
+              im.row_elevation_deg[static_cast<std::size_t>(row)]);
+  }
+  int checked = 0;
+  for (int row = 0; row < im.rows; ++row) {
+    for (int col = 0; col < im.cols; col += 7) {
+      const int i = im.index(0, row, col);
+      if (!im.has_return(i)) continue;
+      const auto u = static_cast<std::size_t>(i);
+      const double elevation = std::asin(im.z[u] / im.range_m[u]) * 180.0 / std::numbers::pi;
+      EXPECT_NEAR(elevation, im.row_elevation_deg[static_cast<std::size_t>(row)], 0.05);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 100);
+}
+
+std::vector<Case> all_cases() {
+  std::vector<Case> cases;
+  for (const SensorModel* m : leishen_models()) {
+    cases.push_back({std::string(m->id), false});
+    cases.push_back({std::string(m->id), true});
+  }
+  return cases;
+}
+
+INSTANTIATE_TEST_SUITE_P(AllModels, LeishenRoundTrip, ::testing::ValuesIn(all_cases()), case_name);
+
+TEST(LeishenModels, FiveModelsWithTheFixedIdentifiersAndRowsFromTheSpec) {
+  std::vector<std::string> ids;
+  for (const SensorModel* m : leishen_models()) {
+    ids.emplace_back(m->id);
+    EXPECT_EQ(m->family, Family::kLeishen);
+    EXPECT_EQ(m->data_port, 2368);
+    EXPECT_EQ(m->aux_port, 2369);
+  }
+  EXPECT_EQ(ids, (std::vector<std::string>{"c16-v3", "c16-v4", "c32-v3", "c32-v4", "c32w"}));
+  // Spec §4.6 row column for C16 V4.0 (laser id -> row) and C32 V4.0 samples.
+  const ImageGeometry c16 = make_geometry(model_named("c16-v4").nominal, 2000, 1);
+  const std::array<int, 16> c16_rows = {0, 8, 1, 9, 2, 10, 3, 11, 4, 12, 5, 13, 6, 14, 7, 15};
+  for (int k = 0; k < 16; ++k)
+    EXPECT_EQ(c16.laser_to_row[static_cast<std::size_t>(k)], c16_rows[static_cast<std::size_t>(k)]);
+  const ImageGeometry c32 = make_geometry(model_named("c32-v4").nominal, 2000, 1);
+  EXPECT_EQ(c32.laser_to_row[1], 8);
+  EXPECT_EQ(c32.laser_to_row[4], 1);
+  EXPECT_EQ(c32.laser_to_row[31], 31);
+  const ImageGeometry c32w = make_geometry(model_named("c32w").nominal, 2000, 1);
+  EXPECT_EQ(c32w.laser_to_row[2], 16);
+  EXPECT_EQ(c32w.laser_to_row[10], 18);
+  EXPECT_EQ(c32w.laser_to_row[29], 15);
+}
+
+}  // namespace
+}  // namespace drivable::drivers

@@ -1,0 +1,3 @@
+sensors:
+  - model: vlp16
+    colour: red

@@ -1,0 +1,172 @@
+// Road labelling (Eqs. 8-9, components, road area) on synthetic beams with hand-computed results.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <utility>
+#include <vector>
+
+#include "pipeline/stages/road_labelling.h"
+
+namespace drivable::pipeline {
+namespace {
+
+struct Cloud {
+  std::vector<float> x, y, z, r;
+  void add(float px, float py, float pz, bool valid = true) {
+    x.push_back(px);
+    y.push_back(py);
+    z.push_back(pz);
+    r.push_back(valid ? 1.0f : 0.0f);
+  }
+  [[nodiscard]] PointsView view() const { return PointsView{x, y, z, r}; }
+};
+
+constexpr float kPi = std::numbers::pi_v<float>;
+
+TEST(RoadLabelling, FlatGroundSpacingFromTheBeamTable) {
+  // h = 1.73 m, beam at -10 deg meets the ground at 1.73 / tan(10 deg) = 9.8113 m; one column of 2048 is
+  // 2 pi / 2048 rad, so the spacing is 0.030101 m and S_dth = 1.75 x that = 0.052676 m.
+  EXPECT_NEAR(flat_ground_distance(-10.0f, 1.73f, 200.0f), 9.8113f, 1e-3f);
+  EXPECT_EQ(flat_ground_distance(1.0f, 1.73f, 200.0f), 200.0f);  // never meets the ground
+  std::vector<float> elevation{-10.0f}, s(1);
+  distance_thresholds(elevation, 2048, 1.73f, 0.0f, 1.75f, 200.0f, s);
+  EXPECT_NEAR(s[0], 0.052676f, 1e-5f);
+  // With a 5-degree tilt the beam may be at -5 deg on one side: 1.73 / tan(5 deg) = 19.774 m -> 0.10617 m.
+  distance_thresholds(elevation, 2048, 1.73f, 5.0f, 1.75f, 200.0f, s);
+  EXPECT_NEAR(s[0], 1.75f * 19.774f * 2.0f * kPi / 2048.0f, 1e-4f);
+  // Blind circle: lowest beam -24.33 deg at 1.73 m -> 3.8268 m, plus 0.5 m margin.
+  EXPECT_NEAR(blind_radius(-24.33f, 1.73f, 0.5f, 200.0f), 4.3268f, 1e-3f);
+}
+
+TEST(RoadLabelling, SmoothnessOfEquation9OnAStraightBeam) {
+  // Points every 0.1 m along x: all gaps 0.1 (variance 0), every pair L_n, R_n collinear with p (angle pi).
+  Cloud c;
+  for (int k = 0; k < 9; ++k) c.add(0.1f * static_cast<float>(k), 0.0f, 0.0f);
+  const std::vector<int32_t> left{3, 2, 1, 0}, right{5, 6, 7, 8};
+  const Smoothness s = beam_smoothness(c.view(), 4, left, right);
+  EXPECT_NEAR(s.s_d, 0.0f, 1e-6f);
+  EXPECT_NEAR(s.s_a, 0.0f, 2e-3f);
+}
+
+TEST(RoadLabelling, SmoothnessOfEquation9AtACornerAndWithUnevenGaps) {
+  Cloud c;
+  // p at the origin, left points along -x at 1, 2, 4 (gaps 1, 2: variance 0.25, sd 0.5),
+  // right points along +y at 1, 2, 3 (gaps 1, 1: variance 0): s_d = min = 0.
+  // Every pair is at 90 degrees: s_a = pi - pi/2 = pi/2.
+  c.add(0.0f, 0.0f, 0.0f);
+  c.add(-1.0f, 0.0f, 0.0f);
+  c.add(-2.0f, 0.0f, 0.0f);
+  c.add(-4.0f, 0.0f, 0.0f);
+  c.add(0.0f, 1.0f, 0.0f);
+  c.add(0.0f, 2.0f, 0.0f);
+  c.add(0.0f, 3.0f, 0.0f);
+  Smoothness s = beam_smoothness(c.view(), 0, std::vector<int32_t>{1, 2, 3}, std::vector<int32_t>{4, 5, 6});
+  EXPECT_NEAR(s.s_d, 0.0f, 1e-6f);
+  EXPECT_NEAR(s.s_a, kPi / 2.0f, 2e-3f);
+  // Right side with two points only (one gap) does not count: s_d is the left side's 0.5.
+  s = beam_smoothness(c.view(), 0, std::vector<int32_t>{1, 2, 3}, std::vector<int32_t>{4, 5});
+  EXPECT_NEAR(s.s_d, 0.5f, 1e-6f);
+  // No right neighbour at all: no angle.
+  s = beam_smoothness(c.view(), 0, std::vector<int32_t>{1, 2, 3}, std::vector<int32_t>{});
+  EXPECT_TRUE(std::isinf(s.s_a));
+}
+
+// One beam ring of radius `radius` on flat ground (z = 0), `cols` columns; optional step of `step` m up for
+// columns in [from, to).
+void ring(Cloud& c, float radius, int cols, int from = 0, int to = 0, float step = 0.0f) {
+  for (int k = 0; k < cols; ++k) {
+    const float a = 2.0f * kPi * static_cast<float>(k) / static_cast<float>(cols);
+    const bool up = k >= from && k < to;
+    const float rr = up ? radius - 0.5f : radius;  // a raised surface is hit nearer
+    c.add(rr * std::cos(a), rr * std::sin(a), up ? step : 0.0f);
+  }
+}
+
+TEST(RoadLabelling, CandidatesOnFlatRingsAndNotAtAStep) {
+  constexpr int kCols = 256;
+  Cloud c;
+  ring(c, 5.0f, kCols);
+  ring(c, 6.0f, kCols, 100, 140, 0.3f);  // a raised block in the middle beam
+  ring(c, 7.0f, kCols);
+  std::vector<uint8_t> label(c.x.size(), static_cast<uint8_t>(PointLabel::kGround));
+  std::vector<float> s_dth(3, 0.05f);
+  std::vector<int32_t> index(kCols);
+  std::vector<float> gaps(kCols);
+  std::vector<uint8_t> cand(c.x.size());
+  road_candidates(c.view(), label, 3, kCols, s_dth, SmoothnessParams{}, index, gaps, cand);
+  // Far from the block every pixel of the middle beam is a candidate; at the block's edges (the range jumps by
+  // 0.5 m) it is not, and inside the block the slope to the beams below/above is far beyond 15 degrees.
+  EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 20)], 1);
+  EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 200)], 1);
+  EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 100)], 0);
+  EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 139)], 0);
+  EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 120)], 0);
+  // An obstacle neighbour (Eq. 8) removes a pixel: label the pixel below (row 0, column 20) an obstacle.
+  label[20] = static_cast<uint8_t>(PointLabel::kObstacle);
+  road_candidates(c.view(), label, 3, kCols, s_dth, SmoothnessParams{}, index, gaps, cand);
+  EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 20)], 0);
+  EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 21)], 1);
+}
+
+TEST(RoadLabelling, LargeComponentsAnchoredAtTheVehicleAreRoad) {
+  // 2 rows x 10 columns. Component A = columns 0-2 and 8-9 of row 0 (joined across the wrap), 5 pixels, z = 0,
+  // near the vehicle. Component B = columns 4-6 of both rows, 6 pixels, z = 0.3 (a raised area).
+  // Component C = column 4..6 of row 1 would join B; instead row 1 columns 8-9 sit at z = 0.3 above A's z = 0:
+  // the link step (0.1 m) keeps them apart, so they form a third component of 2 pixels.
+  Cloud c;
+  for (int r = 0; r < 2; ++r) {
+    for (int k = 0; k < 10; ++k) {
+      const bool raised = (k >= 4 && k <= 6) || (r == 1 && k >= 8);
+      c.add(1.0f + 0.1f * static_cast<float>(k), 0.0f, raised ? 0.3f : 0.0f);
+    }
+  }
+  std::vector<uint8_t> cand{1, 1, 1, 0, 1, 1, 1, 0, 1, 1,  //
+                            0, 0, 0, 0, 1, 1, 1, 0, 1, 1};
+  std::vector<int32_t> parent(20), size(20);
+  std::vector<uint8_t> road(20);
+  // min 5 pixels: A (5, anchored at z = 0) and B (6, not anchored) are large; only A is road.
+  EXPECT_EQ(keep_large_components(cand, c.view(), 0.1f, 2, 10, 5, ComponentAnchor{}, parent, size, road), 5);
+  EXPECT_EQ(road, (std::vector<uint8_t>{1, 1, 1, 0, 0, 0, 0, 0, 1, 1,  //
+                                        0, 0, 0, 0, 0, 0, 0, 0, 0, 0}));
+  // With no anchored large component (min 6), every large component is kept, as in the paper: B.
+  EXPECT_EQ(keep_large_components(cand, c.view(), 0.1f, 2, 10, 6, ComponentAnchor{}, parent, size, road), 6);
+  EXPECT_EQ(road[4], 1);
+  EXPECT_EQ(road[14], 1);
+  EXPECT_EQ(road[0], 0);
+}
+
+TEST(RoadLabelling, RoadAreaFollowsEachColumnUntilTheFirstNonRoadReturn) {
+  // 3 rows x 4 columns pointing at 5, 95, 185, 275 degrees (bin centres of 10-degree bins); rows at 2, 4, 6 m. Column 0: all road -> reach 6 m.
+  // Column 1: road, not road, road -> reach 2 m. Columns 2-3: no road -> only the blind circle (1 m).
+  Cloud c;
+  const auto dir = [](int k, float d) {
+    const float a = (5.0f + 90.0f * static_cast<float>(k)) * kPi / 180.0f;
+    return std::pair<float, float>{d * std::cos(a), d * std::sin(a)};
+  };
+  for (float d : {2.0f, 4.0f, 6.0f}) {
+    for (int k = 0; k < 4; ++k) c.add(dir(k, d).first, dir(k, d).second, 0.0f);
+  }
+  const std::vector<uint8_t> road{1, 1, 0, 0,  //
+                                  1, 0, 0, 0,  //
+                                  1, 1, 0, 0};
+  const GridShape g{80, 80, 0.2f, 40, 40};
+  PolarLut lut;
+  lut.build(g, 36);  // 10-degree bins
+  std::vector<float> scratch(72);
+  std::vector<uint8_t> area(g.cells());
+  road_area(c.view(), road, 3, 4, lut, 1.0f, scratch, area);
+  const auto at = [&](int k, float d) {
+    const auto [x, y] = dir(k, d);
+    return area[static_cast<std::size_t>(g.cell_of(x, y))];
+  };
+  EXPECT_EQ(at(0, 5.8f), 1);
+  EXPECT_EQ(at(0, 6.5f), 0);
+  EXPECT_EQ(at(1, 1.8f), 1);
+  EXPECT_EQ(at(1, 3.0f), 0);
+  EXPECT_EQ(at(2, 0.8f), 1);  // blind circle
+  EXPECT_EQ(at(2, 1.5f), 0);
+}
+
+}  // namespace
+}  // namespace drivable::pipeline
