@@ -2,6 +2,9 @@
 function(drivable_strict target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror -Wshadow -Wnon-virtual-dtor
                                            -Wold-style-cast -Wcast-align -Wimplicit-fallthrough)
+  # GCC 12 reports -Wrestrict inside libstdc++'s std::string operator+ at -O2 and above (GCC bug 105329), a
+  # false positive that no project code can avoid.
+  target_compile_options(${target} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
   target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR})
 endfunction()
 

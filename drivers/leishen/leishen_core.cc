@@ -4,46 +4,19 @@
 #include <cmath>
 #include <numbers>
 
+#include "drivers/common/calibration_limits.h"
+
 namespace drivable::drivers {
-namespace {
-
-std::array<LsTrig, 36000> make_trig_table() {
-  std::array<LsTrig, 36000> table{};
-  for (std::size_t i = 0; i < table.size(); ++i) {
-    const double rad = static_cast<double>(i) * 0.01 * std::numbers::pi / 180.0;
-    table[i] = LsTrig{static_cast<float>(std::cos(rad)), static_cast<float>(std::sin(rad))};
-  }
-  return table;
-}
-
-// A calibration from a file or the caller may hold anything: keep every per-laser value inside the ranges the
-// loop's integer arithmetic and tables are sized for (degrees, microseconds).
-void sanitize(Calibration& c) noexcept {
-  auto clean = [](float v, float lo, float hi) { return std::isfinite(v) ? std::clamp(v, lo, hi) : 0.0f; };
-  for (LaserCalibration& l : c.laser) {
-    l.elevation_deg = clean(l.elevation_deg, -90.0f, 90.0f);
-    l.azimuth_offset_deg = clean(l.azimuth_offset_deg, -180.0f, 180.0f);
-    l.firing_offset_us = clean(l.firing_offset_us, 0.0f, 1000.0f);
-  }
-  c.optical_centre_offset_m = clean(c.optical_centre_offset_m, -1.0f, 1.0f);
-}
-
-}  // namespace
-
-const std::array<LsTrig, 36000>& leishen_trig_table() {
-  static const std::array<LsTrig, 36000> table = make_trig_table();
-  return table;
-}
 
 LeishenCore::LeishenCore(const SensorModel& model, const Calibration& calibration, const DecoderOptions& options)
     : model_(model),
       layout_(leishen_layout(model)),
       calibration_(calibration),
       options_(options),
-      trig_(leishen_trig_table()) {
+      trig_(centidegree_trig_table()) {
   calibration_.lasers = std::clamp(calibration_.lasers, 0, model.lasers);
   if (calibration_.lasers == 0) calibration_ = model.nominal;
-  sanitize(calibration_);
+  clamp_calibration(calibration_);
   file_calibration_ = !calibration_.nominal && calibration_.source != "difop";
   group_period_ns_ = std::llround(layout_.group_period_us * 1000.0);
   const int per_sequence = kLsRecords / layout_.sequences_per_block;
@@ -65,15 +38,7 @@ LeishenCore::LeishenCore(const SensorModel& model, const Calibration& calibratio
   apply_angles();
 }
 
-void LeishenCore::apply_angles() noexcept {
-  for (int k = 0; k < kMaxLasers; ++k) {
-    const auto i = static_cast<std::size_t>(k);
-    const double elevation = calibration_.laser[i].elevation_deg * std::numbers::pi / 180.0;
-    cos_elevation_[i] = static_cast<float>(std::cos(elevation));
-    sin_elevation_[i] = static_cast<float>(std::sin(elevation));
-    azimuth_offset_centi_[i] = static_cast<int32_t>(std::lround(calibration_.laser[i].azimuth_offset_deg * 100.0f));
-  }
-}
+void LeishenCore::apply_angles() noexcept { angles_.set(calibration_); }
 
 PacketError LeishenCore::validate(std::span<const uint8_t> payload) noexcept {
   const auto size = static_cast<int>(std::min<std::size_t>(payload.size(), 1 << 20));

@@ -9,20 +9,15 @@
 #include <cstdint>
 #include <span>
 
+#include "drivers/common/angle_table.h"
 #include "drivers/common/decoder.h"
+#include "drivers/common/packet_order.h"
 #include "drivers/common/scan_assembler.h"
 #include "drivers/common/sensor_model.h"
 #include "drivers/leishen/leishen_layout.h"
 #include "drivers/leishen/leishen_packet.h"
 
 namespace drivable::drivers {
-
-struct LsTrig {
-  float cos = 1.0f;
-  float sin = 0.0f;
-};
-// cos/sin of every whole 0.01 degree, [0, 36000), built once.
-const std::array<LsTrig, 36000>& leishen_trig_table();
 
 class LeishenCore {
  public:
@@ -52,11 +47,9 @@ class LeishenCore {
   DecoderOptions options_;
   DecodeCounters counters_;
   ReturnMode return_mode_ = ReturnMode::kUnknown;
-  const std::array<LsTrig, 36000>& trig_;
+  const std::array<CentidegreeTrig, kCentidegreesPerTurn>& trig_;  // shared, built once
 
-  std::array<float, kMaxLasers> cos_elevation_{};
-  std::array<float, kMaxLasers> sin_elevation_{};
-  std::array<int32_t, kMaxLasers> azimuth_offset_centi_{};
+  LaserAngleTerms angles_;
   std::array<uint8_t, kLsRecords> record_laser_{};
   std::array<uint8_t, kLsRecords> record_sequence_{};
   std::array<float, kLsRecords> single_fraction_{};  // firing time / block duration
@@ -77,11 +70,8 @@ class LeishenCore {
   int64_t track_sensor_ns_ = 0;
   int64_t track_host_ns_ = 0;
 
-  bool have_previous_ = false;
-  int previous_azimuth_ = 0;
-  int64_t previous_sensor_ns_ = 0;
+  PacketOrder order_;
   int last_delta_centi_ = -1;
-  int out_of_order_run_ = 0;
 };
 
 // ---- implementation of the template loop ----
@@ -105,28 +95,13 @@ PacketError LeishenCore::decode(std::span<const uint8_t> payload, int64_t host_t
   const bool sensor_time_ok = ls_trailer_time(l, p, subsecond_, reference, sensor_ns);
   const int first_azimuth = ls_le16(p + 2) % 36000;
 
-  if (have_previous_) {
-    if (first_azimuth == previous_azimuth_ && sensor_ns == previous_sensor_ns_) return reject(PacketError::kDuplicate);
-    const int step = (first_azimuth - previous_azimuth_ + 36000) % 36000;
-    constexpr int kResyncAfter = 8;  // this many backwards packets in a row: the stream restarted, follow it
-    if (step > 18000 && ++out_of_order_run_ < kResyncAfter) return reject(PacketError::kOutOfOrder);
-  }
-  out_of_order_run_ = 0;
-  if (sensor_time_ok && have_previous_) {
-    const int64_t dt = sensor_ns - previous_sensor_ns_;
-    if (dt == 0)
-      ++counters_.time_stalls;
-    else if (dt < 0 || dt > 1'000'000'000)
-      ++counters_.time_jumps;
-  }
-  have_previous_ = true;
+  const PacketError order = order_.accept(first_azimuth, sensor_ns, sensor_time_ok, counters_);
+  if (order != PacketError::kNone) return reject(order);
   if (sensor_time_ok) {
     have_track_ = true;
     track_sensor_ns_ = sensor_ns;
     track_host_ns_ = host_time_ns;
   }
-  previous_azimuth_ = first_azimuth;
-  if (sensor_time_ok) previous_sensor_ns_ = sensor_ns;
 
   const bool dual = p[l.return_mode_offset] == kLsDualCode;
   return_mode_ = dual ? ReturnMode::kDual : ReturnMode::kStrongest;
@@ -181,9 +156,9 @@ PacketError LeishenCore::decode(std::span<const uint8_t> payload, int64_t host_t
         continue;
       }
       const auto li = static_cast<std::size_t>(record_laser_[ki]);
-      const int centi = (record_azimuth + azimuth_offset_centi_[li] + 36000) % 36000;
-      const LsTrig& t = trig_[static_cast<std::size_t>(centi)];
-      const float horizontal = range * cos_elevation_[li];
+      const int centi = (record_azimuth + angles_.azimuth_offset_centi[li] + 36000) % 36000;
+      const CentidegreeTrig& t = trig_[static_cast<std::size_t>(centi)];
+      const float horizontal = range * angles_.cos_elevation[li];
       Return r;
       r.azimuth_deg = static_cast<float>(centi) * 0.01f;
       r.range_m = range;
@@ -191,7 +166,7 @@ PacketError LeishenCore::decode(std::span<const uint8_t> payload, int64_t host_t
       // the optical-centre term R cos(theta0 - theta), R sin(theta0 - theta) (spec §4.5, §5.3).
       r.x = horizontal * t.cos + (lens_cos_ * t.cos + lens_sin_ * t.sin);
       r.y = -horizontal * t.sin + (lens_sin_ * t.cos - lens_cos_ * t.sin);
-      r.z = range * sin_elevation_[li];
+      r.z = range * angles_.sin_elevation[li];
       r.time_ns = block_ns + record_time_ns_[ki];
       r.laser = record_laser_[ki];
       r.intensity = rec[2];

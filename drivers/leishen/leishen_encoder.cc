@@ -4,6 +4,7 @@
 #include <cmath>
 #include <memory>
 
+#include "drivers/common/encoder_support.h"
 #include "drivers/leishen/leishen.h"
 #include "drivers/leishen/leishen_layout.h"
 #include "drivers/leishen/leishen_packet.h"
@@ -19,16 +20,7 @@ class LeishenEncoder final : public PacketEncoder {
   }
 
   void add_group(const GroupReturns& group, std::vector<EncodedPacket>& out) override {
-    const int azimuth = static_cast<int>(std::lround(group.azimuth_deg * 100.0f)) % 36000;
-    if (have_group_) {
-      step_centi_ = (azimuth - last_azimuth_ + 36000) % 36000;
-      const double dt_us = static_cast<double>(group.time_ns - last_time_ns_) * 1e-3;
-      if (step_centi_ > 0 && dt_us > 0.0) rpm_ = step_centi_ / 36000.0 / dt_us * 60e6;
-    }
-    have_group_ = true;
-    last_azimuth_ = azimuth;
-    last_time_ns_ = group.time_ns;
-
+    const int azimuth = spin_.observe(group.azimuth_deg, group.time_ns);
     const int per_sequence = kLsRecords / layout_.sequences_per_block;
     if (sequence_ == 0) {
       start_block(block_, azimuth, group.time_ns);
@@ -44,24 +36,21 @@ class LeishenEncoder final : public PacketEncoder {
 
   void finish(std::vector<EncodedPacket>& out) override {
     // A sensor never sends part of a packet: fill the rest with empty blocks that keep the azimuth advancing.
-    const int step = (step_centi_ > 0 ? step_centi_ : 18) * layout_.sequences_per_block;
+    const int step = (spin_.step_centi > 0 ? spin_.step_centi : 18) * layout_.sequences_per_block;
     while (block_ != 0 || sequence_ != 0) {
       if (sequence_ == 0) {
-        last_azimuth_ = (block_azimuth_ + step) % 36000;
-        start_block(block_, last_azimuth_, last_time_ns_);
-        if (dual_) start_block(block_ + 1, last_azimuth_, last_time_ns_);
+        spin_.last_azimuth_centi = (block_azimuth_ + step) % 36000;
+        start_block(block_, spin_.last_azimuth_centi, spin_.last_time_ns);
+        if (dual_) start_block(block_ + 1, spin_.last_azimuth_centi, spin_.last_time_ns);
       }
       end_block(out);
     }
   }
 
   void aux_packets(int64_t time_ns, std::vector<EncodedPacket>& out) override {
-    const auto difop = make_leishen_difop(layout_, calibration_, static_cast<uint16_t>(std::lround(rpm_)), time_ns);
-    EncodedPacket packet;
-    packet.payload.assign(difop.begin(), difop.end());
-    packet.time_ns = time_ns;
-    packet.port = model_.aux_port;
-    out.push_back(std::move(packet));
+    const auto rpm = static_cast<uint16_t>(std::lround(spin_.rpm));
+    const auto difop = make_leishen_difop(layout_, calibration_, rpm, time_ns);
+    append_packet(difop, time_ns, model_.aux_port, out);
   }
 
  private:
@@ -95,11 +84,7 @@ class LeishenEncoder final : public PacketEncoder {
     ls_write_trailer_time(layout_, packet_time_ns_, p);
     p[layout_.return_mode_offset] = dual_ ? kLsDualCode : kLsSingleCode;
     p[layout_.model_offset] = layout_.model_byte;
-    EncodedPacket packet;
-    packet.payload = packet_;
-    packet.time_ns = packet_time_ns_;
-    packet.port = model_.data_port;
-    out.push_back(std::move(packet));
+    append_packet(packet_, packet_time_ns_, model_.data_port, out);
   }
 
   const SensorModel& model_;
@@ -110,12 +95,8 @@ class LeishenEncoder final : public PacketEncoder {
   int block_ = 0;
   int sequence_ = 0;
   int64_t packet_time_ns_ = 0;
-  bool have_group_ = false;
-  int last_azimuth_ = 0;
+  GroupSpin spin_;
   int block_azimuth_ = 0;  // azimuth written into the newest block (0.01 deg)
-  int64_t last_time_ns_ = 0;
-  int step_centi_ = 0;
-  double rpm_ = 600.0;
 };
 
 }  // namespace

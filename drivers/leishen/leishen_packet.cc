@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "drivers/common/civil_time.h"
+
 namespace drivable::drivers {
 namespace {
 
@@ -17,43 +19,10 @@ constexpr int kDifopAngles = 245;
 constexpr int kDifopVersion = 1196;   // generation bytes the vendor driver reads (§4.1)
 constexpr uint8_t kPtpMarker = 0xFF;  // MSOP[1200] in PTP mode (vendor SDK, §4.4)
 
-int64_t days_from_civil(int year, int month, int day) noexcept {
-  const int y = month <= 2 ? year - 1 : year;  // years start in March: the leap day ends the year
-  const int era = (y >= 0 ? y : y - 399) / 400;
-  const int yoe = y - era * 400;
-  const int doy = (153 * (month > 2 ? month - 3 : month + 9) + 2) / 5 + day - 1;
-  const int doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-  return int64_t{era} * 146097 + doe - 719468;
-}
-
 // C32 V3.0: DIFOP position of laser k's angle (ascending list; §4.1 table {0,16,1,17,...,15,31}).
 int c32_difop_index(int laser) noexcept { return laser % 2 == 0 ? laser / 2 : 16 + laser / 2; }
 
 }  // namespace
-
-bool ls_civil_seconds(const uint8_t* six, int64_t& seconds) noexcept {
-  const int month = six[1], day = six[2], hour = six[3], minute = six[4], second = six[5];
-  if (month < 1 || month > 12 || day < 1 || day > 31 || hour > 23 || minute > 59 || second > 60) return false;
-  seconds = days_from_civil(2000 + six[0], month, day) * 86400 + hour * 3600 + minute * 60 + second;
-  return true;
-}
-
-void ls_put_civil(int64_t seconds, uint8_t* six) noexcept {
-  const int64_t z = seconds / 86400 + 719468;
-  const int64_t sod = seconds % 86400;
-  const int64_t era = (z >= 0 ? z : z - 146096) / 146097;
-  const int64_t doe = z - era * 146097;
-  const int64_t yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
-  const int64_t doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-  const int64_t mp = (5 * doy + 2) / 153;
-  const int64_t month = mp < 10 ? mp + 3 : mp - 9;
-  six[0] = static_cast<uint8_t>(yoe + era * 400 + (month <= 2 ? 1 : 0) - 2000);
-  six[1] = static_cast<uint8_t>(month);
-  six[2] = static_cast<uint8_t>(doy - (153 * mp + 2) / 5 + 1);
-  six[3] = static_cast<uint8_t>(sod / 3600);
-  six[4] = static_cast<uint8_t>((sod / 60) % 60);
-  six[5] = static_cast<uint8_t>(sod % 60);
-}
 
 bool ls_trailer_time(const LsLayout& layout, const uint8_t* payload, LsSubsecond unit, int64_t reference_ns,
                      int64_t& time_ns) noexcept {
@@ -72,7 +41,7 @@ bool ls_trailer_time(const LsLayout& layout, const uint8_t* payload, LsSubsecond
   int64_t seconds = 0;
   if (t[0] == kPtpMarker) {
     for (int i = 1; i < 6; ++i) seconds = (seconds << 8) | t[i];  // 40-bit big-endian PTP seconds
-  } else if (!ls_civil_seconds(t, seconds)) {
+  } else if (!civil_bytes_to_seconds(t, seconds)) {
     return false;
   }
   const int64_t sub = ls_le32(t + 6);
@@ -90,7 +59,7 @@ void ls_write_trailer_time(const LsLayout& layout, int64_t time_ns, uint8_t* pay
     ls_put_le32(t, static_cast<uint32_t>(sub_ns / 1000));
     return;
   }
-  ls_put_civil(seconds, t);
+  seconds_to_civil_bytes(seconds, t);
   ls_put_le32(t + 6, static_cast<uint32_t>(sub_ns));  // GPS mode: nanoseconds (vendor SDK)
 }
 
@@ -105,7 +74,7 @@ PacketError parse_leishen_difop(const LsLayout& layout, int lasers, std::span<co
     out.subsecond = p[kDifopTimeService] == 2 ? LsSubsecond::kMicroseconds : LsSubsecond::kNanoseconds;
     return PacketError::kNone;
   }
-  out.has_date = ls_civil_seconds(p + kDifopDate, out.date_seconds);
+  out.has_date = civil_bytes_to_seconds(p + kDifopDate, out.date_seconds);
   out.has_angles = layout.difop_angles;
   const int n = std::min(lasers, kMaxLasers);
   for (int k = 0; k < n; ++k) {
@@ -129,7 +98,7 @@ std::array<uint8_t, kLsDifopBytes> make_leishen_difop(const LsLayout& layout, co
     return p;
   }
   p[kDifopVersion] = 0x03;
-  ls_put_civil(time_ns / kNsPerSecond, p.data() + kDifopDate);
+  seconds_to_civil_bytes(time_ns / kNsPerSecond, p.data() + kDifopDate);
   for (int k = 0; k < calibration.lasers && k < 32; ++k) {
     const int index = layout.difop_c32_order ? c32_difop_index(k) : k;
     const auto raw =

@@ -26,10 +26,6 @@ inline void ls_put_le32(uint8_t* p, uint32_t v) noexcept {
   for (int i = 0; i < 4; ++i) p[i] = static_cast<uint8_t>(v >> (8 * i));
 }
 
-// Seconds since the epoch of a UTC date/time (year-2000, month, day, hour, minute, second); false if impossible.
-[[nodiscard]] bool ls_civil_seconds(const uint8_t* six, int64_t& seconds) noexcept;
-void ls_put_civil(int64_t seconds, uint8_t* six) noexcept;
-
 // How the sub-second field of a V4.0 trailer counts (§4.4, §7 item 14).
 enum class LsSubsecond : uint8_t { kNanoseconds, kMicroseconds };
 

@@ -2,42 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
+
+#include "drivers/common/calibration_limits.h"
 
 namespace drivable::drivers {
 namespace {
-
-std::array<RsTrig, 36000> make_trig_table() {
-  std::array<RsTrig, 36000> table{};
-  for (std::size_t i = 0; i < table.size(); ++i) {
-    const double rad = static_cast<double>(i) * 0.01 * std::numbers::pi / 180.0;
-    table[i] = RsTrig{static_cast<float>(std::cos(rad)), static_cast<float>(std::sin(rad))};
-  }
-  return table;
-}
 
 bool matches(const uint8_t* p, const std::array<uint8_t, 8>& id, int bytes) noexcept {
   return std::equal(id.begin(), id.begin() + bytes, p);
 }
 
-// A calibration from a file or the caller may hold anything: keep every per-laser value inside the ranges the
-// loop's integer arithmetic and tables are sized for (degrees, microseconds).
-void sanitize(Calibration& c) noexcept {
-  auto clean = [](float v, float lo, float hi) { return std::isfinite(v) ? std::clamp(v, lo, hi) : 0.0f; };
-  for (LaserCalibration& l : c.laser) {
-    l.elevation_deg = clean(l.elevation_deg, -90.0f, 90.0f);
-    l.azimuth_offset_deg = clean(l.azimuth_offset_deg, -180.0f, 180.0f);
-    l.firing_offset_us = clean(l.firing_offset_us, 0.0f, 1000.0f);
-  }
-  c.optical_centre_offset_m = clean(c.optical_centre_offset_m, -1.0f, 1.0f);
-}
-
 }  // namespace
-
-const std::array<RsTrig, 36000>& robosense_trig_table() {
-  static const std::array<RsTrig, 36000> table = make_trig_table();
-  return table;
-}
 
 RoboSenseCore::RoboSenseCore(const SensorModel& model, const Calibration& calibration, const DecoderOptions& options)
     : model_(model),
@@ -45,11 +20,11 @@ RoboSenseCore::RoboSenseCore(const SensorModel& model, const Calibration& calibr
       layout_(base_layout_),
       calibration_(calibration),
       options_(options),
-      trig_(robosense_trig_table()) {
+      trig_(centidegree_trig_table()) {
   file_calibration_ = !calibration.nominal && calibration.source != "difop";
   calibration_.lasers = std::clamp(calibration_.lasers, 0, model.lasers);
   if (calibration_.lasers == 0) calibration_ = model.nominal;
-  sanitize(calibration_);
+  clamp_calibration(calibration_);
   use_layout(*base_layout_);
   apply_angles();
 }
@@ -90,15 +65,7 @@ void RoboSenseCore::use_layout(const RsLayout& layout) noexcept {
   }
 }
 
-void RoboSenseCore::apply_angles() noexcept {
-  for (int k = 0; k < kMaxLasers; ++k) {
-    const auto i = static_cast<std::size_t>(k);
-    const double elevation = calibration_.laser[i].elevation_deg * std::numbers::pi / 180.0;
-    cos_elevation_[i] = static_cast<float>(std::cos(elevation));
-    sin_elevation_[i] = static_cast<float>(std::sin(elevation));
-    azimuth_offset_centi_[i] = static_cast<int32_t>(std::lround(calibration_.laser[i].azimuth_offset_deg * 100.0f));
-  }
-}
+void RoboSenseCore::apply_angles() noexcept { angles_.set(calibration_); }
 
 PacketError RoboSenseCore::validate(std::span<const uint8_t> payload) noexcept {
   if (payload.size() < static_cast<std::size_t>(kRsPacketBytes)) return PacketError::kTruncated;
@@ -173,7 +140,7 @@ PacketError RoboSenseCore::decode_difop(std::span<const uint8_t> payload) noexce
     }
     calibration_.nominal = false;
     calibration_.source = "difop";  // short: stays in the string's own buffer, no allocation
-    sanitize(calibration_);
+    clamp_calibration(calibration_);
     apply_angles();
   }
   return PacketError::kNone;

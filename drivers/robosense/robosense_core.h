@@ -11,20 +11,15 @@
 #include <cstdint>
 #include <span>
 
+#include "drivers/common/angle_table.h"
 #include "drivers/common/decoder.h"
+#include "drivers/common/packet_order.h"
 #include "drivers/common/scan_assembler.h"
 #include "drivers/common/sensor_model.h"
 #include "drivers/robosense/robosense_layout.h"
 #include "drivers/robosense/robosense_packet.h"
 
 namespace drivable::drivers {
-
-// cos/sin of every whole 0.01 degree, [0, 36000): built once, shared by all RoboSense decoders.
-struct RsTrig {
-  float cos = 1.0f;
-  float sin = 0.0f;
-};
-const std::array<RsTrig, 36000>& robosense_trig_table();
 
 class RoboSenseCore {
  public:
@@ -67,11 +62,9 @@ class RoboSenseCore {
   DecodeCounters counters_;
   ReturnMode return_mode_ = ReturnMode::kUnknown;
   ReturnMode difop_mode_ = ReturnMode::kUnknown;
-  const std::array<RsTrig, 36000>& trig_;
+  const std::array<CentidegreeTrig, kCentidegreesPerTurn>& trig_;  // shared, built once
 
-  std::array<float, kMaxLasers> cos_elevation_{};
-  std::array<float, kMaxLasers> sin_elevation_{};
-  std::array<int32_t, kMaxLasers> azimuth_offset_centi_{};
+  LaserAngleTerms angles_;
   RecordMap single_{};
   RecordMap dual_{};
   int64_t group_period_ns_ = 0;
@@ -79,11 +72,8 @@ class RoboSenseCore {
   bool reversed_ = false;
   bool file_calibration_ = false;  // angles from angle.csv: DIFOP angles are ignored, as rs_driver does
 
-  bool have_previous_ = false;
-  int previous_azimuth_ = 0;  // 0.01 deg, first block of the last accepted packet
-  int64_t previous_sensor_ns_ = 0;
+  PacketOrder order_;
   int last_delta_centi_ = -1;  // last usable block-to-block azimuth step
-  int out_of_order_run_ = 0;
 };
 
 // ---- implementation of the template loop ----
@@ -100,23 +90,8 @@ PacketError RoboSenseCore::decode(std::span<const uint8_t> payload, int64_t host
   const int first_azimuth = rs_be16(p + l.header_bytes + 2) % 36000;  // 36000 means 0 (spec notes)
 
   // Duplicate and out-of-order checks against the previous accepted packet.
-  if (have_previous_) {
-    if (first_azimuth == previous_azimuth_ && sensor_ns == previous_sensor_ns_) return reject(PacketError::kDuplicate);
-    const int step = (first_azimuth - previous_azimuth_ + 36000) % 36000;
-    constexpr int kResyncAfter = 8;  // this many backwards packets in a row: the stream restarted, follow it
-    if (step > 18000 && ++out_of_order_run_ < kResyncAfter) return reject(PacketError::kOutOfOrder);
-  }
-  out_of_order_run_ = 0;
-  if (sensor_time_ok && have_previous_) {
-    const int64_t dt = sensor_ns - previous_sensor_ns_;
-    if (dt == 0)
-      ++counters_.time_stalls;
-    else if (dt < 0 || dt > 1'000'000'000)
-      ++counters_.time_jumps;
-  }
-  have_previous_ = true;
-  previous_azimuth_ = first_azimuth;
-  if (sensor_time_ok) previous_sensor_ns_ = sensor_ns;
+  const PacketError order = order_.accept(first_azimuth, sensor_ns, sensor_time_ok, counters_);
+  if (order != PacketError::kNone) return reject(order);
 
   const bool dual = packet_is_dual(p);
   return_mode_ = dual ? ReturnMode::kDual : (difop_mode_ == ReturnMode::kDual ? ReturnMode::kUnknown : difop_mode_);
@@ -207,21 +182,21 @@ PacketError RoboSenseCore::decode(std::span<const uint8_t> payload, int64_t host
       const int laser = map.laser[ki];
       const auto li = static_cast<std::size_t>(laser);
       int rec_centi = record_azimuth % 36000;
-      int final_centi = (record_azimuth + azimuth_offset_centi_[li] + 36000) % 36000;
+      int final_centi = (record_azimuth + angles_.azimuth_offset_centi[li] + 36000) % 36000;
       if (reversed_) {
         rec_centi = (36000 - rec_centi) % 36000;
         final_centi = (36000 - final_centi) % 36000;
       }
-      const RsTrig& tf = trig_[static_cast<std::size_t>(final_centi)];
-      const RsTrig& tr = trig_[static_cast<std::size_t>(rec_centi)];
-      const float horizontal = range * cos_elevation_[li];
+      const CentidegreeTrig& tf = trig_[static_cast<std::size_t>(final_centi)];
+      const CentidegreeTrig& tr = trig_[static_cast<std::size_t>(rec_centi)];
+      const float horizontal = range * angles_.cos_elevation[li];
       Return r;
       r.azimuth_deg = static_cast<float>(final_centi) * 0.01f;
       r.range_m = range;
       // REP-103 as rs_driver publishes it (spec §3.1, §5.3): x forward, y left, z up, lens term on the raw azimuth.
       r.x = horizontal * tf.cos + rx * tr.cos;
       r.y = -horizontal * tf.sin - rx * tr.sin;
-      r.z = range * sin_elevation_[li] + rz;
+      r.z = range * angles_.sin_elevation[li] + rz;
       r.time_ns = block_ns + map.time_ns[ki];
       r.laser = static_cast<uint16_t>(laser);
       r.intensity = rec[2];

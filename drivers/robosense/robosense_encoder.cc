@@ -4,6 +4,7 @@
 #include <cmath>
 #include <memory>
 
+#include "drivers/common/encoder_support.h"
 #include "drivers/robosense/robosense.h"
 #include "drivers/robosense/robosense_layout.h"
 #include "drivers/robosense/robosense_packet.h"
@@ -19,16 +20,7 @@ class RoboSenseEncoder final : public PacketEncoder {
   }
 
   void add_group(const GroupReturns& group, std::vector<EncodedPacket>& out) override {
-    const int azimuth = static_cast<int>(std::lround(group.azimuth_deg * 100.0f)) % 36000;
-    if (have_group_) {
-      step_centi_ = (azimuth - last_azimuth_ + 36000) % 36000;
-      const double dt_us = static_cast<double>(group.time_ns - last_time_ns_) * 1e-3;
-      if (step_centi_ > 0 && dt_us > 0.0) rpm_ = step_centi_ / 36000.0 / dt_us * 60e6;
-    }
-    have_group_ = true;
-    last_azimuth_ = azimuth;
-    last_time_ns_ = group.time_ns;
-
+    const int azimuth = spin_.observe(group.azimuth_deg, group.time_ns);
     const int per_sequence = layout_.records / layout_.sequences_per_block;
     if (!dual_) {
       if (sequence_ == 0) start_block(azimuth, group.time_ns, 0);
@@ -70,18 +62,18 @@ class RoboSenseEncoder final : public PacketEncoder {
   void finish(std::vector<EncodedPacket>& out) override {
     // A sensor never sends part of a packet: fill the rest with empty blocks that keep the azimuth advancing
     // (in pairs where the dual layout pairs blocks, so the packet still reads as dual).
-    const int step = (step_centi_ > 0 ? step_centi_ : 20) * (dual_ ? 1 : layout_.sequences_per_block);
+    const int step = (spin_.step_centi > 0 ? spin_.step_centi : 20) * (dual_ ? 1 : layout_.sequences_per_block);
     const bool pairs = dual_ && layout_.dual_style != RsDualStyle::kRecordHalves;
     while (block_ != 0 || sequence_ != 0) {
       if (sequence_ != 0) {  // a half-filled two-sequence block
         end_block(out);
         continue;
       }
-      last_azimuth_ = (block_azimuth_ + step) % 36000;
-      start_block(last_azimuth_, last_time_ns_, 1);
+      spin_.last_azimuth_centi = (block_azimuth_ + step) % 36000;
+      start_block(spin_.last_azimuth_centi, spin_.last_time_ns, 1);
       end_block(out);
       if (pairs && block_ != 0) {
-        start_block(last_azimuth_, last_time_ns_, 2);
+        start_block(spin_.last_azimuth_centi, spin_.last_time_ns, 2);
         end_block(out);
       }
     }
@@ -89,12 +81,9 @@ class RoboSenseEncoder final : public PacketEncoder {
 
   void aux_packets(int64_t time_ns, std::vector<EncodedPacket>& out) override {
     const uint8_t mode = dual_ ? layout_.mode_dual : layout_.mode_strongest;
-    const auto difop = make_robosense_difop(layout_, calibration_, static_cast<uint16_t>(std::lround(rpm_)), mode);
-    EncodedPacket packet;
-    packet.payload.assign(difop.begin(), difop.end());
-    packet.time_ns = time_ns;
-    packet.port = model_.aux_port;
-    out.push_back(std::move(packet));
+    const auto rpm = static_cast<uint16_t>(std::lround(spin_.rpm));
+    const auto difop = make_robosense_difop(layout_, calibration_, rpm, mode);
+    append_packet(difop, time_ns, model_.aux_port, out);
   }
 
  private:
@@ -138,11 +127,7 @@ class RoboSenseEncoder final : public PacketEncoder {
     if (layout_.header_bytes == 42) p[kRsPacketBytes - 1] = 0xFF;  // tail 00 FF (§3.1)
     rs_write_header_time(layout_, packet_time_ns_, p);
     ++packet_count_;
-    EncodedPacket packet;
-    packet.payload = packet_;
-    packet.time_ns = packet_time_ns_;
-    packet.port = model_.data_port;
-    out.push_back(std::move(packet));
+    append_packet(packet_, packet_time_ns_, model_.data_port, out);
   }
 
   const SensorModel& model_;
@@ -154,12 +139,8 @@ class RoboSenseEncoder final : public PacketEncoder {
   int sequence_ = 0;
   int64_t packet_time_ns_ = 0;
   uint32_t packet_count_ = 0;
-  bool have_group_ = false;
-  int last_azimuth_ = 0;
+  GroupSpin spin_;
   int block_azimuth_ = 0;  // azimuth written into the newest block (0.01 deg)
-  int64_t last_time_ns_ = 0;
-  int step_centi_ = 0;
-  double rpm_ = 600.0;
 };
 
 }  // namespace

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "drivers/common/civil_time.h"
+
 namespace drivable::drivers {
 namespace {
 
@@ -62,17 +64,6 @@ void write_angle(RsAngleFormat format, float deg, uint8_t* p) noexcept {
 
 }  // namespace
 
-int64_t rs_days_from_civil(int year, int month, int day) noexcept {
-  // Shift the year to start in March so the leap day is the last day of the shifted year.
-  const int y = month <= 2 ? year - 1 : year;
-  const int era = (y >= 0 ? y : y - 399) / 400;
-  const int year_of_era = y - era * 400;
-  const int shifted_month = month > 2 ? month - 3 : month + 9;
-  const int day_of_year = (153 * shifted_month + 2) / 5 + day - 1;
-  const int day_of_era = year_of_era * 365 + year_of_era / 4 - year_of_era / 100 + day_of_year;
-  return int64_t{era} * 146097 + day_of_era - 719468;
-}
-
 bool rs_header_time(const RsLayout& layout, const uint8_t* payload, int64_t& time_ns) noexcept {
   const uint8_t* p = payload + layout.time_offset;
   if (layout.time_format == RsTimeFormat::kSecondsMicros) {
@@ -82,14 +73,10 @@ bool rs_header_time(const RsLayout& layout, const uint8_t* payload, int64_t& tim
     time_ns = seconds * kNsPerSecond + micros * 1000;
     return true;
   }
-  const int month = p[1], day = p[2], hour = p[3], minute = p[4], second = p[5];
+  // Calendar form: the six civil bytes, then milliseconds and microseconds (big-endian u16 each).
   const int ms = rs_be16(p + 6), us = rs_be16(p + 8);
-  if (month < 1 || month > 12 || day < 1 || day > 31 || hour > 23 || minute > 59 || second > 60 || ms > 999 ||
-      us > 999) {
-    return false;
-  }
-  const int64_t days = rs_days_from_civil(2000 + p[0], month, day);
-  const int64_t seconds = days * 86400 + hour * 3600 + minute * 60 + second;
+  int64_t seconds = 0;
+  if (ms > 999 || us > 999 || !civil_bytes_to_seconds(p, seconds)) return false;
   time_ns = seconds * kNsPerSecond + int64_t{ms} * 1'000'000 + int64_t{us} * 1000;
   return true;
 }
@@ -103,24 +90,7 @@ void rs_write_header_time(const RsLayout& layout, int64_t time_ns, uint8_t* payl
     put_be(p + 6, 4, static_cast<uint64_t>(sub_ns / 1000));
     return;
   }
-  // Civil date from days since the epoch (inverse of rs_days_from_civil).
-  const int64_t days = seconds / 86400;
-  const int64_t sod = seconds % 86400;
-  const int64_t z = days + 719468;
-  const int64_t era = (z >= 0 ? z : z - 146096) / 146097;
-  const int64_t doe = z - era * 146097;
-  const int64_t yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
-  const int64_t doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-  const int64_t mp = (5 * doy + 2) / 153;
-  const int64_t day = doy - (153 * mp + 2) / 5 + 1;
-  const int64_t month = mp < 10 ? mp + 3 : mp - 9;
-  const int64_t year = yoe + era * 400 + (month <= 2 ? 1 : 0);
-  p[0] = static_cast<uint8_t>(year - 2000);
-  p[1] = static_cast<uint8_t>(month);
-  p[2] = static_cast<uint8_t>(day);
-  p[3] = static_cast<uint8_t>(sod / 3600);
-  p[4] = static_cast<uint8_t>((sod / 60) % 60);
-  p[5] = static_cast<uint8_t>(sod % 60);
+  seconds_to_civil_bytes(seconds, p);
   rs_put_be16(p + 6, static_cast<uint32_t>(sub_ns / 1'000'000));
   rs_put_be16(p + 8, static_cast<uint32_t>((sub_ns / 1000) % 1000));
 }

@@ -20,9 +20,6 @@ inline void rs_put_be16(uint8_t* p, uint32_t v) noexcept {
   p[1] = static_cast<uint8_t>(v);
 }
 
-// Days from 1970-01-01 to the given proleptic Gregorian date (UTC, no time zone involved).
-[[nodiscard]] int64_t rs_days_from_civil(int year, int month, int day) noexcept;
-
 // The MSOP header time in ns since the epoch, UTC (calendar form read as UTC, §7 item 13). Returns false when the
 // fields are impossible (month 0, 61 seconds, 1000 ms, ...), leaving `time_ns` unchanged.
 [[nodiscard]] bool rs_header_time(const RsLayout& layout, const uint8_t* payload, int64_t& time_ns) noexcept;

@@ -222,8 +222,17 @@ void Runtime::wait() {
 
 void Runtime::ingest(Sensor& s, bool aux, std::span<const uint8_t> payload, int64_t time_ns) noexcept {
   if (aux) {
+    const bool was_nominal = s.setup.decoder->calibration().nominal;
     (void)s.setup.decoder->decode_aux(payload, time_ns);
     s.aux_packets.fetch_add(1, std::memory_order_relaxed);
+    const auto& calibration = s.setup.decoder->calibration();
+    if (was_nominal && !calibration.nominal) {
+      // The sensor's own angle table (RoboSense DIFOP) replaced the nominal one: rows are re-sorted by the new
+      // elevations from the next rotation on. Happens once per sensor, so the sort's scratch memory is acceptable.
+      const auto& g = s.assembler->geometry();
+      s.assembler->set_geometry(drivers::make_geometry(calibration, g.cols, g.layers));
+      s.assembler->set_nominal_calibration(false);
+    }
     return;
   }
   s.last_packet_host_ns = current_host_ns_;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
+#include <cstdlib>
 #include <limits>
 
 namespace drivable::pipeline {
@@ -48,27 +50,26 @@ void dilate_unknown(std::span<const float> src, int rows, int cols, std::span<fl
   constexpr float kInf = std::numeric_limits<float>::infinity();
   constexpr int kRadius = 2;  // 5 x 5 window = the 24-neighbourhood
   // The minimum over a square window is separable: first along each row (into scratch), then along each column.
-  // Zero (unknown) values do not take part, so they read as +inf. The loops are written branch-free so that the
-  // compiler vectorises them.
-  const auto positive = [](float v) noexcept { return v > 0.0f ? v : kInf; };
+  // Zero (unknown) values do not take part, so they read as +inf; dst holds that copy during the row pass. Every
+  // loop is a plain branch-free pass over a row so that the compiler vectorises it.
+  const std::size_t n = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
+  for (std::size_t i = 0; i < n; ++i) dst[i] = src[i] > 0.0f ? src[i] : kInf;
   const auto ucols = static_cast<std::size_t>(cols);
   for (int r = 0; r < rows; ++r) {
-    const float* in = src.data() + static_cast<std::size_t>(r) * ucols;
+    const float* in = dst.data() + static_cast<std::size_t>(r) * ucols;
     float* out = scratch.data() + static_cast<std::size_t>(r) * ucols;
-    for (int c = 0; c < cols; ++c) {
-      if (c >= kRadius && c + kRadius < cols) {
-        const int inner_end = cols - kRadius;
-        for (int k = c; k < inner_end; ++k) {
-          out[k] = std::min(std::min(std::min(positive(in[k - 2]), positive(in[k - 1])),
-                                     std::min(positive(in[k + 1]), positive(in[k + 2]))),
-                            positive(in[k]));
-        }
-        c = inner_end - 1;
-        continue;
-      }
+    const int inner_begin = std::min(kRadius, cols), inner_end = std::max(inner_begin, cols - kRadius);
+    for (int c = 0; c < inner_begin; ++c) {
       float m = kInf;
-      const int lo = std::max(0, c - kRadius), hi = std::min(cols - 1, c + kRadius);
-      for (int k = lo; k <= hi; ++k) m = std::min(m, positive(in[k]));
+      for (int k = 0; k <= std::min(cols - 1, c + kRadius); ++k) m = std::min(m, in[k]);
+      out[c] = m;
+    }
+    for (int k = inner_begin; k < inner_end; ++k) {
+      out[k] = std::min(std::min(std::min(in[k - 2], in[k - 1]), std::min(in[k + 1], in[k + 2])), in[k]);
+    }
+    for (int c = inner_end; c < cols; ++c) {
+      float m = kInf;
+      for (int k = std::max(0, c - kRadius); k < cols; ++k) m = std::min(m, in[k]);
       out[c] = m;
     }
   }
@@ -76,8 +77,9 @@ void dilate_unknown(std::span<const float> src, int rows, int cols, std::span<fl
     const int lo = std::max(0, r - kRadius), hi = std::min(rows - 1, r + kRadius);
     const float* in = src.data() + static_cast<std::size_t>(r) * ucols;
     float* out = dst.data() + static_cast<std::size_t>(r) * ucols;
-    std::fill(out, out + cols, kInf);
-    for (int k = lo; k <= hi; ++k) {
+    const float* s0 = scratch.data() + static_cast<std::size_t>(lo) * ucols;
+    for (int c = 0; c < cols; ++c) out[c] = s0[c];
+    for (int k = lo + 1; k <= hi; ++k) {
       const float* s = scratch.data() + static_cast<std::size_t>(k) * ucols;
       for (int c = 0; c < cols; ++c) out[c] = std::min(out[c], s[c]);
     }
@@ -88,7 +90,16 @@ void dilate_unknown(std::span<const float> src, int rows, int cols, std::span<fl
 void extremum_filter(std::span<const float> src, int rows, int cols, int offset_near, int offset_far,
                      std::span<float> dst) noexcept {
   const std::array<int, 4> offsets{-offset_far, -offset_near, offset_near, offset_far};
+  const int reach = std::max(std::abs(offset_near), std::abs(offset_far));
+  const auto stride = static_cast<std::ptrdiff_t>(cols);
+  // Neighbour offsets in the flat index, in the order of the general path (column then row, per offset).
+  std::array<std::ptrdiff_t, 8> flat{};
+  for (std::size_t k = 0; k < 4; ++k) {
+    flat[2 * k] = offsets[k];
+    flat[2 * k + 1] = offsets[k] * stride;
+  }
   for (int r = 0; r < rows; ++r) {
+    const bool inner_row = r >= reach && r + reach < rows;
     for (int c = 0; c < cols; ++c) {
       const std::size_t i = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
       const float centre = src[i];
@@ -96,16 +107,25 @@ void extremum_filter(std::span<const float> src, int rows, int cols, int offset_
       if (centre <= 0.0f) continue;
       std::array<float, 8> v{};
       int n = 0;
-      for (int a : offsets) {
-        const int cc = c + a;
-        if (cc >= 0 && cc < cols) {
-          const float x = src[i - static_cast<std::size_t>(c) + static_cast<std::size_t>(cc)];
+      if (inner_row && c >= reach && c + reach < cols) {
+        // Every neighbour is inside the grid: no bounds checks.
+        const float* p = src.data() + i;
+        for (std::size_t k = 0; k < 8; ++k) {
+          const float x = p[flat[k]];
           if (x > 0.0f) v[static_cast<std::size_t>(n++)] = x;
         }
-        const int rr = r + a;
-        if (rr >= 0 && rr < rows) {
-          const float x = src[static_cast<std::size_t>(rr) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c)];
-          if (x > 0.0f) v[static_cast<std::size_t>(n++)] = x;
+      } else {
+        for (int a : offsets) {
+          const int cc = c + a;
+          if (cc >= 0 && cc < cols) {
+            const float x = src[i - static_cast<std::size_t>(c) + static_cast<std::size_t>(cc)];
+            if (x > 0.0f) v[static_cast<std::size_t>(n++)] = x;
+          }
+          const int rr = r + a;
+          if (rr >= 0 && rr < rows) {
+            const float x = src[static_cast<std::size_t>(rr) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c)];
+            if (x > 0.0f) v[static_cast<std::size_t>(n++)] = x;
+          }
         }
       }
       if (n < 2) continue;
@@ -168,27 +188,47 @@ int mark_steps(std::span<const float> g, int rows, int cols, const GroundModelPa
   // In grey levels: the threshold scales like the heights (Eq. 5).
   const float limit1 = params.max_step_m * 255.0f / params.height_limit_m;
   const float limit2 = params.max_step2_m * 255.0f / params.height_limit_m;
-  const auto mark = [&](std::size_t a, std::size_t stride, int span, float limit) noexcept {
-    const std::size_t b = a + stride * static_cast<std::size_t>(span);
-    if (g[a] > 0.0f && g[b] > 0.0f && std::fabs(g[a] - g[b]) > limit) {
-      // Cells of the pair standing clearly above its lower end are the step; the lower side stays drivable.
-      const float low = std::min(g[a], g[b]);
-      for (int k = 0; k <= span; ++k) {
-        const std::size_t i = a + stride * static_cast<std::size_t>(k);
-        if (g[i] - low > 0.5f * limit) step[i] = 1;
-      }
-    }
-  };
+  // Two passes: a branch-free (vectorisable) pass that flags, per cell, which of its four pairs (right 1, right 2,
+  // down 1, down 2) is a step (bits 0-3), then the marking from the flagged cells only. Marks are bit 7, so a mark
+  // written ahead of the scan does not hide the flags of the cell it lands on.
   const auto row_stride = static_cast<std::size_t>(cols);
+  const auto is_step = [](float a, float b, float limit) noexcept {
+    return static_cast<uint8_t>((a > 0.0f) & (b > 0.0f) & (std::fabs(a - b) > limit));
+  };
   for (int r = 0; r < rows; ++r) {
-    for (int c = 0; c < cols; ++c) {
-      const std::size_t i = static_cast<std::size_t>(r) * row_stride + static_cast<std::size_t>(c);
-      if (c + 1 < cols) mark(i, 1, 1, limit1);
-      if (c + 2 < cols) mark(i, 1, 2, limit2);
-      if (r + 1 < rows) mark(i, row_stride, 1, limit1);
-      if (r + 2 < rows) mark(i, row_stride, 2, limit2);
+    const float* row = g.data() + static_cast<std::size_t>(r) * row_stride;
+    uint8_t* flags = step.data() + static_cast<std::size_t>(r) * row_stride;
+    for (int c = 0; c + 2 < cols; ++c) {
+      flags[c] = static_cast<uint8_t>(is_step(row[c], row[c + 1], limit1) | (is_step(row[c], row[c + 2], limit2) << 1));
+    }
+    if (cols >= 2) flags[cols - 2] = is_step(row[cols - 2], row[cols - 1], limit1);
+    if (r + 1 < rows) {
+      const float* down1 = row + row_stride;
+      for (int c = 0; c < cols; ++c) flags[c] = static_cast<uint8_t>(flags[c] | (is_step(row[c], down1[c], limit1) << 2));
+    }
+    if (r + 2 < rows) {
+      const float* down2 = row + 2 * row_stride;
+      for (int c = 0; c < cols; ++c) flags[c] = static_cast<uint8_t>(flags[c] | (is_step(row[c], down2[c], limit2) << 3));
     }
   }
+  const auto mark_from = [&](std::size_t a, std::size_t stride, int span, float limit) noexcept {
+    const std::size_t b = a + stride * static_cast<std::size_t>(span);
+    const float low = std::min(g[a], g[b]);
+    for (int k = 0; k <= span; ++k) {
+      const std::size_t i = a + stride * static_cast<std::size_t>(k);
+      if (g[i] - low > 0.5f * limit) step[i] = static_cast<uint8_t>(step[i] | 0x80u);
+    }
+  };
+  const std::size_t cells = static_cast<std::size_t>(rows) * row_stride;
+  for (std::size_t i = 0; i < cells; ++i) {
+    const unsigned f = step[i] & 0x0Fu;
+    if (f == 0) continue;
+    if (f & 1u) mark_from(i, 1, 1, limit1);
+    if (f & 2u) mark_from(i, 1, 2, limit2);
+    if (f & 4u) mark_from(i, row_stride, 1, limit1);
+    if (f & 8u) mark_from(i, row_stride, 2, limit2);
+  }
+  for (std::size_t i = 0; i < cells; ++i) step[i] = static_cast<uint8_t>(step[i] >> 7);
   int n = 0;
   for (uint8_t s : step) n += s;
   return n;

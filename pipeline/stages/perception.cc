@@ -199,8 +199,9 @@ RoadStage::RoadStage(const config::Config& config, const drivers::ImageGeometry&
   const auto pixels = static_cast<std::size_t>(geometry.rows) * static_cast<std::size_t>(geometry.cols);
   s_dth_.assign(static_cast<std::size_t>(std::max(geometry.rows, 1)), 0.0f);
   boundary_.assign(2 * static_cast<std::size_t>(kAzimuthBins), 0.0f);
-  gaps_.assign(static_cast<std::size_t>(geometry.cols), 0.0f);
-  index_.assign(static_cast<std::size_t>(geometry.cols), 0);
+  stride_.assign(static_cast<std::size_t>(std::max(geometry.rows, 1)), 1);
+  gaps_.assign(2 * static_cast<std::size_t>(geometry.cols), 0.0f);
+  index_.assign(3 * static_cast<std::size_t>(geometry.cols), 0);
   parent_.assign(pixels, 0);
   size_.assign(pixels, 0);
   candidate_.assign(pixels, 0);
@@ -226,6 +227,10 @@ void RoadStage::process(Frame& frame) noexcept {
   }
   const auto height = static_cast<float>(b.sensor_height_m), tilt = static_cast<float>(b.sensor_tilt_deg);
   distance_thresholds(row_elevation_deg_, cols, height, tilt, distance_factor_, max_distance_m_, s_dth_);
+  neighbour_strides(row_elevation_deg_, cols, height, 0.0f, smoothness_.min_neighbour_spacing_m, max_distance_m_,
+                    stride_);
+  // The gaps of Eq. 9 are then stride columns wide.
+  for (std::size_t r = 0; r < s_dth_.size(); ++r) s_dth_[r] *= static_cast<float>(stride_[r]);
   const PointsView points = perception_points(frame);
   // Ground points on a step (kerb) cell are not road and block their neighbours like obstacle points (Eq. 8).
   const std::size_t pixels = pixels_of(frame);
@@ -236,7 +241,7 @@ void RoadStage::process(Frame& frame) noexcept {
                           ? static_cast<uint8_t>(PointLabel::kObstacle)
                           : b.point_label[i];
   }
-  road_candidates(points, road_labels_, rows, cols, s_dth_, smoothness_, index_, gaps_, candidate_);
+  road_candidates(points, road_labels_, rows, cols, s_dth_, stride_, smoothness_, index_, gaps_, candidate_);
   const float lowest = row_elevation_deg_.empty() ? 0.0f : *std::min_element(row_elevation_deg_.begin(), row_elevation_deg_.end());
   const float blind = blind_radius(lowest, height, blind_margin_m_, max_distance_m_);
   ComponentAnchor anchor;

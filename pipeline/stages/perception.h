@@ -97,7 +97,7 @@ class RoadStage final : public Stage {
   float blind_margin_m_ = 0.5f;
   PolarLut lut_;
   std::vector<float> s_dth_, boundary_, gaps_;
-  std::vector<int32_t> index_, parent_, size_;
+  std::vector<int32_t> stride_, index_, parent_, size_;
   std::vector<uint8_t> candidate_, road_labels_;
 };
 

@@ -19,6 +19,11 @@ struct SmoothnessParams {
   // surface no steeper than this, which removes the faces of curbs and kerb-like steps.
   float max_slope_deg = 15.0f;
   float slope_tolerance_m = 0.02f;
+  // L and R of a beam are taken every `stride` columns (neighbour_strides), so that neighbours are at least this
+  // far apart on flat ground, metres. At about the range noise (1-2 cm on the supported models) and below, the
+  // directions p -> L_n, p -> R_n of Eq. 9 are noise, and the near beams of a dense sensor (RS-Helios: 4.6 mm between
+  // columns at -53.7 deg) failed S_ath on half their pixels (docs/perception.md).
+  float min_neighbour_spacing_m = 0.02f;
 };
 
 // Extension (docs/perception.md): two range-map neighbours are connected only when their heights differ by at most
@@ -34,6 +39,12 @@ inline constexpr float kMaxLinkStepM = 0.1f;
 // beam's elevation +- tilt is used).
 void distance_thresholds(std::span<const float> row_elevation_deg, int cols, float height_m, float tilt_deg,
                          float factor, float max_distance_m, std::span<float> s_dth) noexcept;
+
+// Per-beam column stride of the Eq. 9 neighbours: the smallest stride >= 1 whose flat-ground spacing (the smaller of
+// elevation +- tilt) reaches `min_spacing_m`, capped at `max_stride`.
+inline constexpr int kMaxNeighbourStride = 16;
+void neighbour_strides(std::span<const float> row_elevation_deg, int cols, float height_m, float tilt_deg,
+                       float min_spacing_m, float max_distance_m, std::span<int32_t> stride) noexcept;
 
 // Blind circle radius (metres): where the lowest beam of a level sensor meets the ground, plus `margin_m`.
 // (A tilted sensor sees nearer on one side and farther on the other; road_area clips the circle per direction.)
@@ -54,12 +65,15 @@ Smoothness beam_smoothness(const PointsView& points, int32_t centre, std::span<c
 
 // Road candidates: the pixel and each of its four range-map neighbours that has a point inside the grid are
 // ground (Eq. 8 is Eq. 4 with the same model), s_d < s_dth[row], s_a < S_ath (Eq. 9), and the slope to the ground
-// neighbours in the beams above and below stays within params.max_slope_deg.
-// `index_scratch` and `gap_scratch` hold cols entries each. Returns the number of candidates.
+// neighbours in the beams above and below stays within params.max_slope_deg. L and R of a pixel in row r are the
+// ground points met stepping stride[r] columns or more at a time, within neighbours x stride[r] columns (stride 1:
+// the nearest ground points, as in the paper); s_dth should then be stride[r] times the one-column threshold.
+// `index_scratch` holds 3 * cols entries, `gap_scratch` 2 * cols. Returns the number of candidates.
 inline constexpr int kMaxSmoothnessNeighbours = 32;  // upper bound of SmoothnessParams::neighbours
 int road_candidates(const PointsView& points, std::span<const uint8_t> point_label, int rows, int cols,
-                    std::span<const float> s_dth, const SmoothnessParams& params, std::span<int32_t> index_scratch,
-                    std::span<float> gap_scratch, std::span<uint8_t> candidate) noexcept;
+                    std::span<const float> s_dth, std::span<const int32_t> stride, const SmoothnessParams& params,
+                    std::span<int32_t> index_scratch, std::span<float> gap_scratch,
+                    std::span<uint8_t> candidate) noexcept;
 
 // Extension (docs/perception.md): a road component must reach the ground the vehicle stands on, i.e. contain a point
 // within `radius_m` of the vehicle origin whose height is within `band_m` of z = 0 (when no large component does,

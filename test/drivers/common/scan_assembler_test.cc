@@ -28,6 +28,11 @@ namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
 #if DRIVABLE_COUNT_ALLOCATIONS
+// GCC 12 at -O2 takes free() in a replaced operator delete for a mismatch with operator new; the pair below
+// is matched by construction (both use malloc/free).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpragmas"
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(std::size_t n) {
   ++g_allocations;
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
@@ -35,6 +40,7 @@ void* operator new(std::size_t n) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 #endif
 
 namespace drivable::drivers {

@@ -7,6 +7,7 @@
 #include "drivers/leishen/leishen.h"
 #include "drivers/leishen/leishen_core.h"
 #include "drivers/leishen/leishen_layout.h"
+#include "test/drivers/common/family_test_support.h"
 #include "test/drivers/robosense/decoder_test_support.h"
 
 namespace drivable::drivers {
@@ -14,29 +15,15 @@ namespace {
 
 using test_support::Recorder;
 using test_support::Scene;
+using test_support::rejected;
 
-const SensorModel& model_named(std::string_view id) {
-  for (const SensorModel* m : leishen_models()) {
-    if (m->id == id) return *m;
-  }
-  throw std::runtime_error("no model");
-}
+const SensorModel& model_named(std::string_view id) { return test_support::model_in(leishen_models(), id); }
 
 std::vector<EncodedPacket> packets_of(std::string_view id, bool dual = false, const Calibration* cal = nullptr) {
   const SensorModel& m = model_named(id);
-  Scene s;
-  s.lasers = m.lasers;
-  s.period_us = m.group_period_us;
-  s.step_deg = 0.18;
-  s.start_deg = 10.0;
-  s.groups = m.groups_per_packet * 4;
-  s.max_range_m = m.max_range_m;
+  const Scene s = test_support::scene_of_four_packets(m, 0.18);
   auto encoder = make_leishen_encoder(m, cal ? *cal : m.nominal, dual);
   return s.encode(*encoder, dual, true);
-}
-
-uint64_t rejected(const LeishenCore& core, PacketError e) {
-  return core.counters().rejected[static_cast<std::size_t>(e)];
 }
 
 class LeishenMalformed : public ::testing::Test {
@@ -45,14 +32,8 @@ class LeishenMalformed : public ::testing::Test {
     packets_ = packets_of("c32-v4");
     good_ = packets_[1].payload;
   }
-  void expect(std::vector<uint8_t> payload, PacketError want) {
-    rec_.clear();
-    EXPECT_EQ(core_.decode(payload, 1'000'000'000, rec_), want);
-    if (want != PacketError::kNone) {
-      EXPECT_TRUE(rec_.groups.empty());
-      EXPECT_TRUE(rec_.returns.empty());
-      EXPECT_EQ(rec_.packets, 0);
-    }
+  void expect(const std::vector<uint8_t>& payload, PacketError want) {
+    test_support::expect_decode(core_, rec_, payload, 1'000'000'000, want);
   }
   const SensorModel& model_;
   LeishenCore core_;

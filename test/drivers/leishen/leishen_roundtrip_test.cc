@@ -4,63 +4,34 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <string_view>
 
 #include "drivers/leishen/leishen.h"
 #include "drivers/leishen/leishen_core.h"
 #include "drivers/leishen/leishen_layout.h"
+#include "test/drivers/common/family_test_support.h"
 #include "test/drivers/robosense/decoder_test_support.h"
 
 namespace drivable::drivers {
 namespace {
 
 using test_support::FramePool;
+using test_support::ModelCase;
 using test_support::Recorder;
 using test_support::Scene;
+using test_support::model_case_name;
+using test_support::scene_at_600rpm;
+using test_support::wrap_diff_deg;
 
-struct Case {
-  std::string model;
-  bool dual = false;
-};
+const SensorModel& model_named(std::string_view id) { return test_support::model_in(leishen_models(), id); }
 
-std::string case_name(const ::testing::TestParamInfo<Case>& info) {
-  std::string name = info.param.model + (info.param.dual ? "_dual" : "_single");
-  for (char& c : name) {
-    if (c == '-') c = '_';
-  }
-  return name;
-}
-
-const SensorModel& model_named(const std::string& id) {
-  for (const SensorModel* m : leishen_models()) {
-    if (m->id == id) return *m;
-  }
-  throw std::runtime_error("no model " + id);
-}
-
-Scene scene_for(const SensorModel& m, int rotations_x100) {
-  Scene s;
-  s.lasers = m.lasers;
-  s.period_us = m.group_period_us;
-  s.step_deg = 360.0 * 600.0 / 60.0 * m.group_period_us * 1e-6;  // 600 rpm: 0.18 deg per 50 us sequence
-  s.groups = static_cast<int>(360.0 / s.step_deg * rotations_x100 / 100.0);
-  s.max_range_m = m.max_range_m;
-  return s;
-}
-
-double wrap_diff_deg(double a, double b) {
-  double d = std::fmod(a - b, 360.0);
-  if (d > 180.0) d -= 360.0;
-  if (d < -180.0) d += 360.0;
-  return d;
-}
-
-class LeishenRoundTrip : public ::testing::TestWithParam<Case> {};
+class LeishenRoundTrip : public ::testing::TestWithParam<ModelCase> {};
 
 TEST_P(LeishenRoundTrip, ReturnsComeBackExactlyWithinResolution) {
   const SensorModel& m = model_named(GetParam().model);
   const bool dual = GetParam().dual;
   const LsLayout& layout = leishen_layout(m);
-  Scene scene = scene_for(m, 30);  // a third of a rotation across the 360 -> 0 wrap
+  Scene scene = scene_at_600rpm(m, 30);  // a third of a rotation across the 360 -> 0 wrap
   scene.start_deg = 330.0;
   auto encoder = make_leishen_encoder(m, m.nominal, dual);
   const auto packets = scene.encode(*encoder, dual, true);
@@ -114,7 +85,7 @@ TEST_P(LeishenRoundTrip, ReturnsComeBackExactlyWithinResolution) {
 TEST_P(LeishenRoundTrip, AssemblesOneRotationPerWrapWithRowsByElevation) {
   const SensorModel& m = model_named(GetParam().model);
   const bool dual = GetParam().dual;
-  Scene scene = scene_for(m, 130);
+  Scene scene = scene_at_600rpm(m, 130);
   scene.start_deg = 300.0;  // a partial rotation, a full one, a partial one
   auto encoder = make_leishen_encoder(m, m.nominal, dual);
   const auto packets = scene.encode(*encoder, dual, true);
@@ -128,13 +99,7 @@ TEST_P(LeishenRoundTrip, AssemblesOneRotationPerWrapWithRowsByElevation) {
   ao.groups_per_packet = m.groups_per_packet;
   ScanAssembler assembler(geometry, ao, pool);
   int64_t host = 0;
-  for (const auto& p : packets) {
-    host = p.time_ns + 600'000;
-    const PacketError e =
-        p.port == m.aux_port ? decoder->decode_aux(p.payload, host) : decoder->decode(p.payload, host, assembler);
-    ASSERT_EQ(e, PacketError::kNone);
-  }
-  assembler.flush(host);
+  ASSERT_NO_FATAL_FAILURE(test_support::decode_all(*decoder, assembler, m, packets, 600'000, host));
   ASSERT_EQ(pool.published.size(), 3u);
   EXPECT_FALSE(pool.published[0].complete);
   EXPECT_TRUE(pool.published[1].complete);
@@ -163,16 +128,8 @@ TEST_P(LeishenRoundTrip, AssemblesOneRotationPerWrapWithRowsByElevation) {
   EXPECT_GT(checked, 100);
 }
 
-std::vector<Case> all_cases() {
-  std::vector<Case> cases;
-  for (const SensorModel* m : leishen_models()) {
-    cases.push_back({std::string(m->id), false});
-    cases.push_back({std::string(m->id), true});
-  }
-  return cases;
-}
-
-INSTANTIATE_TEST_SUITE_P(AllModels, LeishenRoundTrip, ::testing::ValuesIn(all_cases()), case_name);
+INSTANTIATE_TEST_SUITE_P(AllModels, LeishenRoundTrip,
+                         ::testing::ValuesIn(test_support::all_model_cases(leishen_models())), model_case_name);
 
 TEST(LeishenModels, FiveModelsWithTheFixedIdentifiersAndRowsFromTheSpec) {
   std::vector<std::string> ids;

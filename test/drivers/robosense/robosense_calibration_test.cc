@@ -5,19 +5,16 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <string_view>
 
 #include "drivers/robosense/robosense.h"
+#include "test/drivers/common/family_test_support.h"
 #include "test/support/test_paths.h"
 
 namespace drivable::drivers {
 namespace {
 
-const SensorModel& model_named(std::string_view id) {
-  for (const SensorModel* m : robosense_models()) {
-    if (m->id == id) return *m;
-  }
-  throw std::runtime_error("no model");
-}
+const SensorModel& model_named(std::string_view id) { return test_support::model_in(robosense_models(), id); }
 
 class AngleCsv : public ::testing::Test {
  protected:

@@ -1,93 +1,29 @@
 // Decode + assembly cost per point for every RoboSense model: one pre-encoded rotation (600 rpm, single return,
 // 98 % of the records a return) replayed through the decoder into the real ScanAssembler. "s_per_point" is the figure
 // (the aim: at most 10 ns per point on one core). "decode_only" feeds a sink that does nothing.
+// The benchmark bodies are test/drivers/common/family_bench_support.h's.
 #include <benchmark/benchmark.h>
 
 #include <string>
 
 #include "drivers/robosense/robosense.h"
 #include "drivers/robosense/robosense_core.h"
-#include "test/drivers/robosense/decoder_test_support.h"
+#include "test/drivers/common/family_bench_support.h"
 
 namespace drivable::drivers {
 namespace {
 
-// Hands the same frames round and round; nothing is copied or allocated while running.
-class RecyclingSink final : public ScanSink {
- public:
-  explicit RecyclingSink(const ImageGeometry& g) {
-    for (Scan& s : frames_) s.image.allocate(g.rows, g.cols, g.layers);
-  }
-  Scan* acquire() noexcept override { return &frames_[next_++ % frames_.size()]; }
-  void publish(Scan& scan) noexcept override { scan.image.clear(); }
-
- private:
-  std::array<Scan, 3> frames_;
-  std::size_t next_ = 0;
-};
-
-struct NullSink {
-  float sum = 0.0f;
-  void begin_group(float, int64_t) noexcept {}
-  void add(const Return& r) noexcept { sum += r.x; }
-  void end_packet(int64_t) noexcept {}
-};
-
-std::vector<EncodedPacket> one_rotation(const SensorModel& m) {
-  test_support::Scene s;
-  s.lasers = m.lasers;
-  s.period_us = m.group_period_us;
-  s.step_deg = 360.0 * 10.0 * m.group_period_us * 1e-6;
-  s.groups = static_cast<int>(360.0 / s.step_deg);
-  s.max_range_m = m.max_range_m;
-  auto encoder = make_robosense_encoder(m, m.nominal, false);
-  return s.encode(*encoder, false, false);
-}
-
-const SensorModel& model_named(const std::string& id) {
-  for (const SensorModel* m : robosense_models()) {
-    if (m->id == id) return *m;
-  }
-  std::abort();
+const test_support::FamilyBench& family() {
+  static const test_support::FamilyBench f{robosense_models(), make_robosense_encoder, make_robosense_decoder, 666'000};
+  return f;
 }
 
 void decode_and_assemble(benchmark::State& state, const std::string& id) {
-  const SensorModel& m = model_named(id);
-  const auto packets = one_rotation(m);
-  auto decoder = make_robosense_decoder(m, m.nominal, {});
-  const ImageGeometry g = make_geometry(m.nominal, m.columns_at(600.0), 1);
-  RecyclingSink sink(g);
-  AssemblerOptions ao;
-  ao.groups_per_packet = m.groups_per_packet;
-  ScanAssembler assembler(g, ao, sink);
-  int64_t t = 0;
-  uint64_t before = decoder->counters().points;
-  for (auto _ : state) {
-    for (const auto& p : packets) {
-      t += 666'000;
-      benchmark::DoNotOptimize(decoder->decode(p.payload, t, assembler));
-    }
-  }
-  const auto points = static_cast<double>(decoder->counters().points - before);
-  state.counters["s_per_point"] = benchmark::Counter(points, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["points_per_rotation"] = points / static_cast<double>(state.iterations());
+  test_support::bench_decode_and_assemble(state, family(), id);
 }
 
 void decode_only(benchmark::State& state, const std::string& id) {
-  const SensorModel& m = model_named(id);
-  const auto packets = one_rotation(m);
-  RoboSenseCore core(m, m.nominal, {});
-  NullSink sink;
-  int64_t t = 0;
-  for (auto _ : state) {
-    for (const auto& p : packets) {
-      t += 666'000;
-      benchmark::DoNotOptimize(core.decode(p.payload, t, sink));
-    }
-  }
-  benchmark::DoNotOptimize(sink.sum);
-  const auto points = static_cast<double>(core.counters().points);
-  state.counters["s_per_point"] = benchmark::Counter(points, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  test_support::bench_decode_only<RoboSenseCore>(state, family(), id);
 }
 
 BENCHMARK_CAPTURE(decode_and_assemble, rs16, std::string("rs16"))->Unit(benchmark::kMicrosecond);

@@ -1,6 +1,7 @@
 // After warm-up, the pipeline threads (ingest, perception, output) never call operator new: a counting global
 // operator new hook counts every allocation made off the test's main thread, and a gate stage holds the pipeline
-// at scan 3 while the test reads the count.
+// at scan 3 while the test reads the count. Under AddressSanitizer the sanitizer's allocation hook counts instead
+// (operator new and malloc alike).
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -16,8 +17,33 @@ const std::thread::id g_main_thread = std::this_thread::get_id();  // static ini
 std::atomic<uint64_t> g_pipeline_allocations{0};
 std::atomic<bool> g_armed{false};  // set by the test: static initialisers before main() are not of interest
 
+void count_allocation() {
+  if (g_armed.load(std::memory_order_relaxed) && std::this_thread::get_id() != g_main_thread) {
+    g_pipeline_allocations.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+}  // namespace
+
+#if defined(__SANITIZE_ADDRESS__)
+#define DRIVABLE_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define DRIVABLE_ASAN 1
+#endif
+#endif
+
+#if defined(DRIVABLE_ASAN)
+// AddressSanitizer owns operator new and malloc; its allocation hook sees both (stricter: malloc counts too).
+#include <sanitizer/allocator_interface.h>
+namespace {
+void on_malloc(const volatile void*, std::size_t) { count_allocation(); }
+[[maybe_unused]] const int g_hooked = __sanitizer_install_malloc_and_free_hooks(on_malloc, nullptr);
+}  // namespace
+#else
+namespace {
 void* counted_alloc(std::size_t n, std::size_t align) {
-  if (g_armed.load(std::memory_order_relaxed) && std::this_thread::get_id() != g_main_thread) g_pipeline_allocations.fetch_add(1, std::memory_order_relaxed);
+  count_allocation();
   void* p = nullptr;
   if (align <= alignof(std::max_align_t)) {
     p = std::malloc(n == 0 ? 1 : n);
@@ -27,7 +53,6 @@ void* counted_alloc(std::size_t n, std::size_t align) {
   if (p == nullptr) throw std::bad_alloc();
   return p;
 }
-
 }  // namespace
 
 void* operator new(std::size_t n) { return counted_alloc(n, 0); }
@@ -42,6 +67,7 @@ void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+#endif
 
 namespace drivable::pipeline::runtime {
 namespace {

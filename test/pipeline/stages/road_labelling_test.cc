@@ -91,10 +91,10 @@ TEST(RoadLabelling, CandidatesOnFlatRingsAndNotAtAStep) {
   ring(c, 7.0f, kCols);
   std::vector<uint8_t> label(c.x.size(), static_cast<uint8_t>(PointLabel::kGround));
   std::vector<float> s_dth(3, 0.05f);
-  std::vector<int32_t> index(kCols);
-  std::vector<float> gaps(kCols);
+  std::vector<int32_t> index(3 * kCols), stride(3, 1);
+  std::vector<float> gaps(2 * kCols);
   std::vector<uint8_t> cand(c.x.size());
-  road_candidates(c.view(), label, 3, kCols, s_dth, SmoothnessParams{}, index, gaps, cand);
+  road_candidates(c.view(), label, 3, kCols, s_dth, stride, SmoothnessParams{}, index, gaps, cand);
   // Far from the block every pixel of the middle beam is a candidate; at the block's edges (the range jumps by
   // 0.5 m) it is not, and inside the block the slope to the beams below/above is far beyond 15 degrees.
   EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 20)], 1);
@@ -104,9 +104,66 @@ TEST(RoadLabelling, CandidatesOnFlatRingsAndNotAtAStep) {
   EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 120)], 0);
   // An obstacle neighbour (Eq. 8) removes a pixel: label the pixel below (row 0, column 20) an obstacle.
   label[20] = static_cast<uint8_t>(PointLabel::kObstacle);
-  road_candidates(c.view(), label, 3, kCols, s_dth, SmoothnessParams{}, index, gaps, cand);
+  road_candidates(c.view(), label, 3, kCols, s_dth, stride, SmoothnessParams{}, index, gaps, cand);
   EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 20)], 0);
   EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 21)], 1);
+}
+
+TEST(RoadLabelling, NeighbourStrideKeepsNeighboursApartOnDenseNearBeams) {
+  // RS-Helios lowest beam, -53.7 deg at 1.8 m: ground at 1.8 / tan(53.7 deg) = 1.3246 m, one column of 1800 is
+  // 4.624 mm, so 30 mm needs ceil(6.49) = 7 columns. A -10 deg beam at 1.73 m (30.1 mm per column of 2048) keeps 1;
+  // an upward beam never meets the ground (the cap distance gives a wide spacing: stride 1).
+  std::vector<float> elevation{-53.7f, -10.0f, 2.0f};
+  std::vector<int32_t> stride(3);
+  neighbour_strides(elevation, 1800, 1.8f, 0.0f, 0.03f, 200.0f, stride);
+  EXPECT_EQ(stride[0], 7);
+  neighbour_strides(elevation, 2048, 1.73f, 0.0f, 0.03f, 200.0f, stride);
+  EXPECT_EQ(stride[1], 1);
+  EXPECT_EQ(stride[2], 1);
+  // A tilt brings one side nearer: -53.7 -+ 5 deg -> the steeper -58.7 deg meets the ground at 1.0954 m (3.82 mm).
+  neighbour_strides(elevation, 1800, 1.8f, 5.0f, 0.03f, 200.0f, stride);
+  EXPECT_EQ(stride[0], 8);
+}
+
+TEST(RoadLabelling, DenseNoisyNearBeamIsRoadWithTheStride) {
+  // Three flat rings at 1.3, 1.4, 1.5 m with 1800 columns (4.5-5.2 mm apart) and range noise of about 1 cm
+  // (uniform +-1.7 cm along the beam of a sensor 1.8 m up). With the nearest neighbours (stride 1) the directions
+  // of Eq. 9 are noise; with neighbours >= 3 cm apart the middle ring is smooth.
+  constexpr int kCols = 1800;
+  Cloud c;
+  uint32_t seed = 12345;
+  const auto noise = [&seed]() {
+    seed = seed * 1664525u + 1013904223u;
+    return (static_cast<float>(seed >> 8) / 16777216.0f - 0.5f) * 0.034f;
+  };
+  for (float radius : {1.3f, 1.4f, 1.5f}) {
+    const float range = std::hypot(radius, 1.8f);
+    for (int k = 0; k < kCols; ++k) {
+      const float a = 2.0f * kPi * static_cast<float>(k) / static_cast<float>(kCols);
+      const float s = (range + noise()) / range;  // along the beam from the sensor at (0, 0, 1.8)
+      c.add(s * radius * std::cos(a), s * radius * std::sin(a), 1.8f - s * 1.8f);
+    }
+  }
+  std::vector<uint8_t> label(c.x.size(), static_cast<uint8_t>(PointLabel::kGround));
+  std::vector<float> elevation{-54.16f, -52.13f, -50.19f}, s_dth(3);
+  distance_thresholds(elevation, kCols, 1.8f, 0.0f, 1.75f, 200.0f, s_dth);
+  std::vector<int32_t> index(3 * kCols), stride(3, 1);
+  std::vector<float> gaps(2 * kCols);
+  std::vector<uint8_t> cand(c.x.size());
+  const auto middle = [&cand]() {
+    int n = 0;
+    for (int k = 0; k < kCols; ++k) n += cand[static_cast<std::size_t>(kCols + k)];
+    return n;
+  };
+  road_candidates(c.view(), label, 3, kCols, s_dth, stride, SmoothnessParams{}, index, gaps, cand);
+  const int nearest = middle();
+  neighbour_strides(elevation, kCols, 1.8f, 0.0f, SmoothnessParams{}.min_neighbour_spacing_m, 200.0f, stride);
+  ASSERT_GT(stride[1], 1);
+  for (std::size_t r = 0; r < 3; ++r) s_dth[r] *= static_cast<float>(stride[r]);
+  road_candidates(c.view(), label, 3, kCols, s_dth, stride, SmoothnessParams{}, index, gaps, cand);
+  const int strided = middle();
+  EXPECT_GE(strided, kCols * 95 / 100);
+  EXPECT_GT(strided, nearest);
 }
 
 TEST(RoadLabelling, LargeComponentsAnchoredAtTheVehicleAreRoad) {

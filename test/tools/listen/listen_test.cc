@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <regex>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -89,16 +89,27 @@ TEST_F(Listen, PrintsOneLinePerFrameWithCellCounts) {
   const auto pcap = write_stream(5, g_);
   const ToolRun r = run("--pcap " + pcap.string());
   EXPECT_EQ(r.status, 0) << r.out;
-  const std::regex line(R"(seq=(\d+) time=\S+ cells unknown=(\d+) drivable=(\d+) obstacle=(\d+) ground=(\d+) bytes=(\d+) fragments=(\d+) age_ms=\S+)");
+  // (std::regex is avoided: GCC 12 reports maybe-uninitialized inside <regex> at -O2.)
+  std::istringstream lines(r.out);
+  std::string text;
   int k = 0;
-  for (auto it = std::sregex_iterator(r.out.begin(), r.out.end(), line); it != std::sregex_iterator(); ++it, ++k) {
-    const auto& m = *it;
-    EXPECT_EQ(std::stoi(m[1]), k);
-    EXPECT_EQ(std::stoi(m[4]), (k + 1) * g_.cols);  // obstacle rows
-    EXPECT_EQ(std::stoi(m[3]), 10 * g_.cols);       // drivable rows
-    EXPECT_EQ(std::stoi(m[5]), 1);
-    EXPECT_EQ(std::stoi(m[2]) + std::stoi(m[3]) + std::stoi(m[4]) + std::stoi(m[5]), g_.rows * g_.cols);
-    EXPECT_GE(std::stoi(m[7]), 1);
+  for (; std::getline(lines, text); ++k) {
+    unsigned long long seq = 0;
+    int unknown = 0, drivable = 0, obstacle = 0, ground = 0, bytes = 0, fragments = 0;
+    char when[40] = {};
+    ASSERT_EQ(std::sscanf(text.c_str(),
+                          "seq=%llu time=%39s cells unknown=%d drivable=%d obstacle=%d ground=%d bytes=%d fragments=%d",
+                          &seq, when, &unknown, &drivable, &obstacle, &ground, &bytes, &fragments),
+              8)
+        << text;
+    EXPECT_EQ(seq, static_cast<unsigned long long>(k));
+    EXPECT_EQ(obstacle, (k + 1) * g_.cols);  // obstacle rows
+    EXPECT_EQ(drivable, 10 * g_.cols);       // drivable rows
+    EXPECT_EQ(ground, 1);
+    EXPECT_EQ(unknown + drivable + obstacle + ground, g_.rows * g_.cols);
+    EXPECT_GE(fragments, 1);
+    EXPECT_GT(bytes, 0);
+    EXPECT_NE(text.find(" age_ms="), std::string::npos);
   }
   EXPECT_EQ(k, 5) << r.out;
   EXPECT_NE(r.out.find("time=2023-11-14T22:13:20.000Z"), std::string::npos) << r.out;
