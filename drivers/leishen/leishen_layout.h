@@ -1,5 +1,5 @@
 // The Leishen-specific part of a model table: protocol generation, trailer offsets, model byte, units.
-// SensorModel::variant of a Leishen model is an LsVariant. Facts: /work/shared/specs/lidar-packets.md §4.
+// SensorModel::variant of a Leishen model is an LsVariant. Facts: ../shared/specs/lidar-packets.md §4.
 #pragma once
 
 #include <cstdint>

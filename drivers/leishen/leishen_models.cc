@@ -1,4 +1,4 @@
-// Leishen model tables; every number is a fact from /work/shared/specs/lidar-packets.md §4 (section beside it)
+// Leishen model tables; every number is a fact from ../shared/specs/lidar-packets.md §4 (section beside it)
 // or a documented choice (docs/drivers-robosense-leishen.md).
 #include <array>
 #include <span>

@@ -1,6 +1,6 @@
 // The RoboSense-specific part of a model table: where the bytes of its MSOP and DIFOP packets are and what they
 // mean. SensorModel::variant of a RoboSense model is an RsVariant; robosense_layout() maps it to this data.
-// Facts come from /work/shared/specs/lidar-packets.md §3 (section numbers in the tables in robosense_models.cc).
+// Facts come from ../shared/specs/lidar-packets.md §3 (section numbers in the tables in robosense_models.cc).
 #pragma once
 
 #include <array>

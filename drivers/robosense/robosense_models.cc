@@ -1,4 +1,4 @@
-// RoboSense model tables. Every number is a fact from /work/shared/specs/lidar-packets.md (section named beside
+// RoboSense model tables. Every number is a fact from ../shared/specs/lidar-packets.md (section named beside
 // it) or a documented choice (docs/drivers-robosense-leishen.md); no code per model.
 #include <array>
 #include <span>

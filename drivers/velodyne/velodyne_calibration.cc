@@ -1,5 +1,5 @@
 // Velodyne calibration files (setup code; may allocate and throw internally, returns a detailed error value).
-// Formats: /work/shared/specs/lidar-packets.md §6 (ROS YAML: radians, metres; db.xml: degrees, centimetres).
+// Formats: ../shared/specs/lidar-packets.md §6 (ROS YAML: radians, metres; db.xml: degrees, centimetres).
 #include <boost/property_tree/ptree.hpp>
 #include <boost/property_tree/xml_parser.hpp>
 #include <yaml-cpp/yaml.h>

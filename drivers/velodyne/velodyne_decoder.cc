@@ -1,5 +1,5 @@
 // The one decoder loop of the Velodyne family: validation, firing columns, per-laser calibration, time.
-// Facts from /work/shared/specs/lidar-packets.md §2 (named beside each step); choices in docs/drivers.md.
+// Facts from ../shared/specs/lidar-packets.md §2 (named beside each step); choices in docs/drivers.md.
 #include <array>
 #include <cmath>
 #include <cstring>

@@ -1,5 +1,5 @@
 // The inverse of the Velodyne decoder: firing groups -> real 1206-byte data packets (and position packets).
-// Layout facts from /work/shared/specs/lidar-packets.md §2.1-§2.6. Setup/test code, not hot path.
+// Layout facts from ../shared/specs/lidar-packets.md §2.1-§2.6. Setup/test code, not hot path.
 #include <algorithm>
 #include <array>
 #include <cmath>

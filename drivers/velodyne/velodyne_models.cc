@@ -1,4 +1,4 @@
-// Velodyne model tables. Every number is a fact from /work/shared/specs/lidar-packets.md (section named beside
+// Velodyne model tables. Every number is a fact from ../shared/specs/lidar-packets.md (section named beside
 // it) or a choice written down in docs/drivers.md; no code per model.
 #include <array>
 #include <span>

@@ -1,5 +1,5 @@
 // The facts of each Velodyne model that the family's decoder loop and encoder need, beyond SensorModel.
-// Numbers come from /work/shared/specs/lidar-packets.md §1 and §2 (the section is named beside each table).
+// Numbers come from ../shared/specs/lidar-packets.md §1 and §2 (the section is named beside each table).
 #pragma once
 
 #include <cstdint>

@@ -1,5 +1,5 @@
 // Hand-built sensor models for the simulator tests, so they do not depend on the drivers' registry.
-// VLP-16 facts from /work/shared/specs/lidar-packets.md section 2.2 (elevation table, 2.304 us laser slot,
+// VLP-16 facts from ../shared/specs/lidar-packets.md section 2.2 (elevation table, 2.304 us laser slot,
 // 55.296 us per firing sequence, 2 mm LSB).
 #pragma once
 
