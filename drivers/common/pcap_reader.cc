@@ -1,5 +1,7 @@
 #include "drivers/common/pcap_reader.h"
 
+#include <limits>
+
 #include <pcap/pcap.h>
 #include <sys/stat.h>
 
@@ -288,6 +290,14 @@ ReadStatus PcapReader::next(Packet& out) noexcept {
       std::snprintf(what, sizeof what,
                     "corrupt record header (captured %u bytes of %u, sub-second field %ld): file damaged here",
                     hdr->caplen, hdr->len, static_cast<long>(hdr->ts.tv_usec));
+      return fail(offset, what);
+    }
+    // pcapng stores 64-bit timestamps: past the year 2262 the time in ns no longer fits an int64_t.
+    constexpr int64_t kMaxSeconds = std::numeric_limits<int64_t>::max() / kNsPerSecond - 1;
+    if (hdr->ts.tv_sec < 0 || static_cast<int64_t>(hdr->ts.tv_sec) > kMaxSeconds) {
+      char what[120];
+      std::snprintf(what, sizeof what, "record time %lld s is out of range: file damaged here",
+                    static_cast<long long>(hdr->ts.tv_sec));
       return fail(offset, what);
     }
     ++counters_.records;
