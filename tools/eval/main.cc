@@ -8,6 +8,7 @@
 #include <fstream>
 #include <string>
 
+#include "tools/eval/diff_png.h"
 #include "tools/simcore/evaluate.h"
 
 int main(int argc, char** argv) {
@@ -27,7 +28,16 @@ int main(int argc, char** argv) {
                "Count vegetation (KITTI 70, simulated grass) as non-ground instead of leaving it out");
   app.add_flag("--estimate-mount", o.estimate_mount, "--sim: do not configure the simulated mount");
   app.add_option("--max-frames", o.max_frames, "Score at most this many frames");
+  std::string diff_dir;
+  app.add_option("--diff-dir", diff_dir, "--sim: write diff_NNNNNN.png per scored frame (truth vs output) here");
   CLI11_PARSE(app, argc, argv);
+  if (!diff_dir.empty()) {
+    o.on_grid = [&diff_dir](int frame, const sim::TruthGrid& truth, const drivable::pipeline::OutputGrid& out) {
+      const std::string path = fmt::format("{}/diff_{:06d}.png", diff_dir, frame);
+      const std::string err = drivable::tools::write_diff_png(truth, out, path, 2);
+      if (!err.empty()) throw std::runtime_error(err);
+    };
+  }
   if (o.sim_dir.empty() == o.kitti_bins.empty()) {
     fmt::print(stderr, "drivable-eval: give either --sim DIR or --kitti-bin FILE...\n");
     return 2;
