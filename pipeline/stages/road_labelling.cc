@@ -94,27 +94,38 @@ int keep_large_components(std::span<const uint8_t> candidate, const PointsView& 
       if (r + 1 < rows && linked(i, i + cols)) unite(parent, i, i + cols);
     }
   }
-  // size[root] counts the pixels; the anchored flag rides in a high bit.
-  constexpr int32_t kAnchored = 1 << 30;
+  // size[root] counts the pixels; the anchored flags ride in high bits.
+  constexpr int32_t kAnchored = 1 << 30, kAhead = 1 << 29, kCount = kAhead - 1;
   std::fill(size.begin(), size.end(), 0);
   const float r2 = anchor.radius_m * anchor.radius_m;
+  const float tan_heading = std::tan(anchor.heading_half_angle_deg * kDegToRad);
   for (std::size_t i = 0; i < n; ++i) {
     if (!candidate[i]) continue;
     int32_t& s = size[static_cast<std::size_t>(find_root(parent, static_cast<int32_t>(i)))];
     ++s;
-    if (std::fabs(z[i]) <= anchor.band_m && points.x[i] * points.x[i] + points.y[i] * points.y[i] <= r2) s |= kAnchored;
+    const float x = points.x[i], y = points.y[i];
+    if (std::fabs(z[i]) <= anchor.band_m && x * x + y * y <= r2) {
+      s |= kAnchored;
+      if (std::fabs(y) <= tan_heading * std::fabs(x)) s |= kAhead;
+    }
   }
-  bool any_anchored = false;
+  // The strongest anchor any large component has decides which components are kept.
+  int32_t required = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const int32_t s = size[i];
-    if ((s & kAnchored) && (s & ~kAnchored) >= min_pixels) any_anchored = true;
+    if ((s & kCount) < min_pixels) continue;
+    if (s & kAhead) {
+      required = kAhead;
+      break;
+    }
+    if (s & kAnchored) required = kAnchored;
   }
   int kept = 0;
   for (std::size_t i = 0; i < n; ++i) {
     bool keep = false;
     if (candidate[i]) {
       const int32_t s = size[static_cast<std::size_t>(find_root(parent, static_cast<int32_t>(i)))];
-      keep = (s & ~kAnchored) >= min_pixels && (!any_anchored || (s & kAnchored));
+      keep = (s & kCount) >= min_pixels && (s & required) == required;
     }
     road[i] = keep ? 1 : 0;
     kept += keep ? 1 : 0;

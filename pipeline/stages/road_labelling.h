@@ -38,11 +38,14 @@ void neighbour_strides(std::span<const float> row_elevation_deg, int cols, float
                                  float max_distance_m) noexcept;
 
 // Extension (docs/perception.md): a road component must reach the ground the vehicle stands on, i.e. contain a point
-// within `radius_m` of the vehicle origin whose height is within `band_m` of z = 0 (when no large component does,
-// every large component is kept, as in the paper).
+// within `radius_m` of the vehicle origin whose height is within `band_m` of z = 0; of those, the ones with such a
+// point ahead of or behind the vehicle (within `heading_half_angle_deg` of the x axis) win: the road the vehicle
+// stands on runs along its heading, while flat ground beside it (beyond a sidewalk hidden in the blind circle) is
+// only met sideways. When no large component is anchored, every large component is kept (paper behaviour).
 struct ComponentAnchor {
   float radius_m = 10.0f;
   float band_m = 0.06f;
+  float heading_half_angle_deg = 20.0f;
 };
 
 // 4-connected components of the candidates on the range map (columns wrap; neighbours whose z differ by more than

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "pipeline/stages/perception_buffers.h"
 #include "pipeline/stages/stage.h"
 #include "tools/simcore/truth.h"
 
@@ -15,5 +16,10 @@ namespace drivable::tools {
 // Returns an error message, empty on success.
 std::string write_diff_png(const sim::TruthGrid& truth, const pipeline::OutputGrid& predicted, const std::string& path,
                            int scale);
+
+// The fusion's inputs of one frame over the same crop: red = road area M2, green = reachable area M3, blue = the
+// previous area moved (M1); obstacle cells white, step cells yellow, other observed ground dark grey.
+std::string write_layers_png(const sim::TruthGrid& truth, const pipeline::PerceptionBuffers& layers,
+                             const std::string& path, int scale);
 
 }  // namespace drivable::tools

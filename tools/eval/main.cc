@@ -29,12 +29,13 @@ int main(int argc, char** argv) {
   app.add_flag("--estimate-mount", o.estimate_mount, "--sim: do not configure the simulated mount");
   app.add_option("--max-frames", o.max_frames, "Score at most this many frames");
   std::string diff_dir;
-  app.add_option("--diff-dir", diff_dir, "--sim: write diff_NNNNNN.png per scored frame (truth vs output) here");
+  app.add_option("--diff-dir", diff_dir, "--sim: write diff_NNNNNN.png (truth vs output) and layers_NNNNNN.png (M1, M2, M3) per scored frame here");
   CLI11_PARSE(app, argc, argv);
   if (!diff_dir.empty()) {
-    o.on_grid = [&diff_dir](int frame, const sim::TruthGrid& truth, const drivable::pipeline::OutputGrid& out) {
-      const std::string path = fmt::format("{}/diff_{:06d}.png", diff_dir, frame);
-      const std::string err = drivable::tools::write_diff_png(truth, out, path, 2);
+    o.on_grid = [&diff_dir](int frame, const sim::TruthGrid& truth, const drivable::pipeline::Frame& out) {
+      std::string err = drivable::tools::write_diff_png(truth, out.grid, fmt::format("{}/diff_{:06d}.png", diff_dir, frame), 2);
+      if (err.empty())
+        err = drivable::tools::write_layers_png(truth, out.perception, fmt::format("{}/layers_{:06d}.png", diff_dir, frame), 2);
       if (!err.empty()) throw std::runtime_error(err);
     };
   }

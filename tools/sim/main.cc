@@ -1,5 +1,6 @@
 // drivable-sim: renders a scene file into a capture with ground truth (docs/simulator.md).
 //   drivable-sim --scene test/scenes/urban-curbs.yaml --sensor vlp16 --frames 5 --out /tmp/urban
+//   drivable-sim ... --kitti-out /tmp/urban-kitti   (also SemanticKITTI-format frames, tools/simcore/kitti_writer.h)
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
@@ -12,7 +13,9 @@
 #include <vector>
 
 #include "drivers/registry/registry.h"
+#include "tools/sim/scene_capture.h"
 #include "tools/simcore/capture.h"
+#include "tools/simcore/kitti_writer.h"
 #include "tools/simcore/scene_yaml.h"
 
 namespace {
@@ -41,7 +44,7 @@ int main(int argc, char** argv) {
   namespace sim = drivable::sim;
   namespace drivers = drivable::drivers;
   CLI::App app{"Render a scene into a LiDAR capture with ground truth (docs/simulator.md)"};
-  std::string scene_path, sensor, out_dir, mount_text, calibration_path;
+  std::string scene_path, sensor, out_dir, mount_text, calibration_path, kitti_dir;
   int frames = 5;
   double rpm = 0.0;
   long long seed = -1;
@@ -55,6 +58,8 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "Noise seed; default: scene");
   app.add_option("--calibration", calibration_path, "Calibration file of the unit; default: nominal table");
   app.add_flag("--no-grid", no_grid, "Skip the truth grids (faster)");
+  app.add_option("--kitti-out", kitti_dir,
+                 "Also write the rotations as SemanticKITTI frames here (velodyne/, labels/, poses.txt, calib.txt)");
   CLI11_PARSE(app, argc, argv);
 
   const sim::SceneResult parsed = sim::load_scene_file(scene_path);
@@ -75,21 +80,14 @@ int main(int argc, char** argv) {
     return 2;
   }
   const sim::Scene& scene = parsed.scene;
-  sim::CaptureOptions o;
-  o.frames = frames;
-  o.out_dir = out_dir;
-  o.scene_file = scene_path;
+  sim::CaptureOptions o = sim::scene_capture_options(scene, frames, out_dir, scene_path);
   o.truth_grid = !no_grid;
-  o.sweep.rpm = rpm > 0 ? rpm : scene.sensor.rpm;
-  o.sweep.mount = sim::mount_pose(scene.sensor);
+  if (rpm > 0) o.sweep.rpm = rpm;
+  if (seed >= 0) o.sweep.seed = static_cast<uint64_t>(seed);
   if (!mount_text.empty() && !parse_mount(mount_text, o.sweep.mount)) {
     fmt::print(stderr, "--mount: expected x,y,z,roll,pitch,yaw (metres, degrees)\n");
     return 2;
   }
-  o.sweep.range_sigma_m = scene.sensor.range_sigma_m;
-  o.sweep.dropout = scene.sensor.dropout;
-  o.sweep.spurious_rate = scene.sensor.spurious_rate;
-  o.sweep.seed = seed >= 0 ? static_cast<uint64_t>(seed) : scene.sensor.seed;
   try {
     const sim::World world(scene);
     auto encoder = drivers::make_encoder(*model, cal.calibration, false);
@@ -102,6 +100,10 @@ int main(int argc, char** argv) {
                "{:.3f} s per frame truth grid\n",
                scene.name, s.frames, model->id, out_dir, s.data_packets, s.aux_packets, s.points,
                s.render_seconds / s.frames, s.grid_seconds / s.frames);
+    if (!kitti_dir.empty()) {
+      const sim::KittiExportSummary k = sim::write_kitti_frames(world, *model, cal.calibration, o.sweep, out_dir, kitti_dir);
+      fmt::print("{}: {} SemanticKITTI frames ({} points) -> {}\n", scene.name, k.frames, k.points, kitti_dir);
+    }
   } catch (const std::exception& e) {
     fmt::print(stderr, "drivable-sim: {}\n", e.what());
     return 1;

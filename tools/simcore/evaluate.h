@@ -37,8 +37,8 @@ struct EvalOptions {
   bool vegetation_nonground = false;
   bool estimate_mount = false;  // --sim: do not configure the simulated mount (the pipeline estimates it)
   int max_frames = 0;
-  // Called for every scored frame with its truth grid and the pipeline's output (drivable-eval --diff-dir).
-  std::function<void(int frame, const TruthGrid& truth, const pipeline::OutputGrid& predicted)> on_grid;
+  // Called for every scored frame with its truth grid and the frame after the pipeline (drivable-eval --diff-dir).
+  std::function<void(int frame, const TruthGrid& truth, const pipeline::Frame& predicted)> on_grid;
 };
 
 [[noreturn]] inline void fail(const std::string& message) { throw std::runtime_error(message); }
@@ -216,7 +216,7 @@ inline EvalReport eval_sim(const EvalOptions& o) {
         for (std::size_t i = 0; i < tgrid.cls.size(); ++i)
           rep.grid.add(static_cast<pipeline::CellClass>(tgrid.cls[i]), static_cast<pipeline::CellClass>(f.grid.cls[i]));
         rep.grid_scored = true;
-        if (o.on_grid) o.on_grid(k, tgrid, f.grid);
+        if (o.on_grid) o.on_grid(k, tgrid, f);
       });
   if (!st.error.empty()) fail(st.error);
   rep.notes.push_back(fmt::format("decoded {} data packets, {} scans ({} complete); {} rejected packets", st.data_packets,

@@ -1,6 +1,6 @@
 // SemanticKITTI-format input for drivable-eval: .bin scans (float32 x, y, z, reflectance per point, sensor frame
 // x forward, y left, z up), .label files (uint32 per point, semantic id in the low 16 bits), KITTI odometry pose
-// files (a 3x4 row-major matrix per line), and the projection of unordered points into the range-image geometry
+// files (a 3x4 row-major matrix per line), their writers (drivable-sim --kitti-out), and the projection of unordered points into the range-image geometry
 // of a model (rows = beams by ascending elevation, columns = clockwise azimuth bins, as the scan assembler does).
 #pragma once
 
@@ -9,9 +9,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <numbers>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -81,6 +83,35 @@ inline bool read_kitti_poses(const std::string& path, std::vector<Eigen::Isometr
     out.push_back(iso);
   }
   return true;
+}
+
+namespace kitti_detail {
+template <typename T>
+void write_array(const std::string& path, const std::vector<T>& v) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+  if (!out) throw std::runtime_error(path + ": write failed");
+}
+}  // namespace kitti_detail
+
+// Writers of the two per-scan files (setup-style: throw on I/O errors). Little-endian, as the readers.
+inline void write_kitti_bin(const std::string& path, const std::vector<KittiPoint>& points) {
+  kitti_detail::write_array(path, points);
+}
+inline void write_kitti_label(const std::string& path, const std::vector<uint32_t>& labels) {
+  kitti_detail::write_array(path, labels);
+}
+
+// One line of a KITTI odometry pose file: the top 3x4 of the matrix, row-major, 12 significant digits (enough
+// for read_kitti_poses to return the matrix to 1e-9 relative).
+inline std::string kitti_pose_line(const Eigen::Isometry3d& m) {
+  std::string line;
+  char num[32];
+  for (int i = 0; i < 12; ++i) {
+    std::snprintf(num, sizeof num, "%.12e", m.matrix()(i / 4, i % 4));
+    line += (i ? " " : "") + std::string(num);
+  }
+  return line + "\n";
 }
 
 struct ProjectionStats {
