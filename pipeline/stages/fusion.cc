@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace drivable::pipeline {
 
 Posteriors Posteriors::uniform(double right) noexcept {
@@ -64,21 +68,52 @@ void bayes_decide(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std:
     p1_table[static_cast<std::size_t>(code)] = static_cast<float>(p1);
     p2_table[static_cast<std::size_t>(code)] = static_cast<float>(p2);
   }
-  std::array<int64_t, 16> decided{}, undecided{};
+  // The decision and the probability also depend on the code only: tabulated too, with code 0 (outside M: no
+  // classifier says drivable) giving 0 and 0. Per cell that leaves a branch-free code, two lookups and a count.
+  std::array<uint8_t, 16> yes_table{};
+  std::array<float, 16> probability_table{};
+  for (std::size_t code = 1; code < 16; ++code) {
+    const float p1 = p1_table[code], p2 = p2_table[code];
+    yes_table[code] = p1 > p2 ? 1 : 0;
+    probability_table[code] = p1 / (p1 + p2);
+  }
   const std::size_t n = drivable.size();
-  for (std::size_t c = 0; c < n; ++c) {
-    const int a = m1[c] ? 1 : 0, b = m2[c] ? 1 : 0, d = m3[c] ? 1 : 0;
-    if ((a | b | d) == 0) {
-      drivable[c] = 0;
-      probability[c] = 0.0f;
+  const uint8_t* __restrict a1 = m1.data();
+  const uint8_t* __restrict a2 = m2.data();
+  const uint8_t* __restrict a3 = m3.data();
+  uint8_t* __restrict out = drivable.data();
+  float* __restrict prob = probability.data();
+  // Four histograms used in turn, so that runs of equal codes do not chain every count through one memory slot.
+  std::array<std::array<int64_t, 16>, 4> seen{};
+  const auto decide = [&](std::size_t c) noexcept {
+    const unsigned a = a1[c] ? 1u : 0u, b = a2[c] ? 1u : 0u, d = a3[c] ? 1u : 0u;
+    const std::size_t code = a | (b << 1) | (d << 2) | ((b & d) << 3);
+    out[c] = yes_table[code];
+    prob[c] = probability_table[code];
+    ++seen[c & 3u][code];
+  };
+  std::size_t c = 0;
+#if defined(__SSE2__)
+  // Most of the grid is outside M = M1 | M2 | M3 in large areas: sixteen such cells at a time are two stores.
+  const __m128i zero = _mm_setzero_si128();
+  for (; c + 16 <= n; c += 16) {
+    const __m128i any = _mm_or_si128(_mm_or_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a1 + c)),
+                                                  _mm_loadu_si128(reinterpret_cast<const __m128i*>(a2 + c))),
+                                     _mm_loadu_si128(reinterpret_cast<const __m128i*>(a3 + c)));
+    if (_mm_movemask_epi8(_mm_cmpeq_epi8(any, zero)) == 0xFFFF) {
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + c), zero);
+      for (std::size_t k = 0; k < 16; k += 4) _mm_storeu_ps(prob + c + k, _mm_setzero_ps());
       continue;
     }
-    const auto code = static_cast<std::size_t>(a | (b << 1) | (d << 2) | ((b & d) << 3));
-    const float p1 = p1_table[code], p2 = p2_table[code];
-    const bool yes = p1 > p2;
-    drivable[c] = yes ? 1 : 0;
-    probability[c] = p1 / (p1 + p2);
-    ++(yes ? decided : undecided)[code];
+    for (std::size_t k = c; k < c + 16; ++k) decide(k);
+  }
+#endif
+  for (; c < n; ++c) decide(c);
+  std::array<int64_t, 16> decided{}, undecided{};
+  // Code 0 is outside M: not counted.
+  for (std::size_t code = 1; code < 16; ++code) {
+    const int64_t cells = seen[0][code] + seen[1][code] + seen[2][code] + seen[3][code];
+    (yes_table[code] ? decided : undecided)[code] = cells;
   }
   for (std::size_t code = 0; code < 16; ++code) {
     counts.candidates += decided[code] + undecided[code];

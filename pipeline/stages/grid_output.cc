@@ -1,6 +1,11 @@
 #include "pipeline/stages/grid_output.h"
 
+#include <algorithm>
 #include <limits>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "pipeline/stages/ground_model.h"
 
@@ -9,22 +14,46 @@ namespace drivable::pipeline {
 void write_output_grid(const PerceptionBuffers& b, float height_limit_m, OutputGrid& grid) noexcept {
   const std::size_t n = grid.cells();
   constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+  constexpr auto kUnknown = static_cast<uint8_t>(CellClass::kUnknown);
+  constexpr auto kObstacle = static_cast<uint8_t>(CellClass::kObstacle);
+  constexpr auto kNotDrivable = static_cast<uint8_t>(CellClass::kGroundNotDrivable);
+  constexpr auto kDrivable = static_cast<uint8_t>(CellClass::kDrivable);
+  constexpr auto kGroundCell = static_cast<uint8_t>(CellState::kGround);
+  // One plain pass per output layer, each branch-free over restrict-qualified pointers (the byte layers could alias
+  // as far as the compiler knows) so that it vectorises. The class is the first match of: obstacle, step (kerb),
+  // drivable, observed ground, unknown.
+  const uint8_t* __restrict state = b.cell_state.data();
+  const uint16_t* __restrict ground_points = b.cell_ground_points.data();
+  const uint8_t* __restrict drivable = b.drivable.data();
+  const uint8_t* __restrict obstacle = b.obstacle_cell.data();
+  const uint8_t* __restrict step = b.step_cell.data();
+  uint8_t* __restrict cls = grid.cls.data();
+  // select(m, a, b) = m ? a : b as bit operations (all ones or zero masks), which the vectoriser takes.
+  const auto mask = [](bool m) noexcept { return static_cast<uint8_t>(-static_cast<int>(m)); };
+  const auto select = [](uint8_t m, uint8_t yes, uint8_t no) noexcept {
+    return static_cast<uint8_t>((m & yes) | (static_cast<uint8_t>(~m) & no));
+  };
   for (std::size_t c = 0; c < n; ++c) {
-    CellClass cls = CellClass::kUnknown;
-    if (b.obstacle_cell[c]) {
-      cls = CellClass::kObstacle;
-    } else if (b.step_cell[c]) {
-      cls = CellClass::kGroundNotDrivable;
-    } else if (b.drivable[c]) {
-      cls = CellClass::kDrivable;
-    } else if (b.cell_state[c] == static_cast<uint8_t>(CellState::kGround) || b.cell_ground_points[c] > 0) {
-      cls = CellClass::kGroundNotDrivable;
-    }
-    grid.cls[c] = static_cast<uint8_t>(cls);
-    const float g = b.ground_g[c];
-    grid.height_m[c] = g > 0.0f ? height_from_g(g, height_limit_m) : kNaN;
-    grid.confidence[c] = b.drivable_probability[c];
+    const uint8_t observed = mask((state[c] == kGroundCell) | (ground_points[c] > 0));
+    const uint8_t low = select(mask(drivable[c] != 0), kDrivable, select(observed, kNotDrivable, kUnknown));
+    cls[c] = select(mask(obstacle[c] != 0), kObstacle, select(mask(step[c] != 0), kNotDrivable, low));
   }
+  const float* __restrict g = b.ground_g.data();
+  float* __restrict height = grid.height_m.data();
+  std::size_t c = 0;
+#if defined(__SSE2__)
+  // By hand: the compiler does not if-convert the float comparison. Same operations as height_from_g.
+  const __m128 scale = _mm_set1_ps(height_limit_m), offset = _mm_set1_ps(0.5f * height_limit_m);
+  const __m128 grey = _mm_set1_ps(255.0f), zero = _mm_setzero_ps(), nan = _mm_set1_ps(kNaN);
+  for (; c + 4 <= n; c += 4) {
+    const __m128 v = _mm_loadu_ps(g + c);
+    const __m128 h = _mm_sub_ps(_mm_div_ps(_mm_mul_ps(v, scale), grey), offset);
+    const __m128 known = _mm_cmpgt_ps(v, zero);
+    _mm_storeu_ps(height + c, _mm_or_ps(_mm_and_ps(known, h), _mm_andnot_ps(known, nan)));
+  }
+#endif
+  for (; c < n; ++c) height[c] = g[c] > 0.0f ? height_from_g(g[c], height_limit_m) : kNaN;
+  std::copy_n(b.drivable_probability.begin(), n, grid.confidence.begin());
 }
 
 }  // namespace drivable::pipeline

@@ -7,6 +7,10 @@
 #include <cstdlib>
 #include <limits>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace drivable::pipeline {
 namespace {
 
@@ -38,54 +42,187 @@ void init_reference(const PointsView& points, std::span<const int32_t> pixel_cel
   }
   const float h = params.height_limit_m;
   const std::size_t cells = g.size();
-  for (std::size_t c = 0; c < cells; ++c) {
-    if (low_count[c] == 0) continue;
+  const auto finish = [&](std::size_t c) noexcept {
+    if (low_count[c] == 0) return;
     const float value = g_from_height(g[c] / static_cast<float>(low_count[c]), h);
     g[c] = (value > 0.0f && value <= 255.0f) ? value : 0.0f;
+  };
+  std::size_t c = 0;
+#if defined(__SSE2__)
+  // Most cells have no low point (g stays 0): skip them eight at a time.
+  for (; c + 8 <= cells; c += 8) {
+    const __m128i counts = _mm_loadu_si128(reinterpret_cast<const __m128i*>(low_count.data() + c));
+    if (_mm_movemask_epi8(_mm_cmpeq_epi16(counts, _mm_setzero_si128())) == 0xFFFF) continue;
+    for (std::size_t k = c; k < c + 8; ++k) finish(k);
+  }
+#endif
+  for (; c < cells; ++c) finish(c);
+}
+
+namespace {
+
+constexpr float kUnknownAsInf = std::numeric_limits<float>::infinity();
+
+// Row pass of the dilation: out[c] = minimum of the positive values of in[c - 2 .. c + 2] (+inf when none).
+// Separate restrict-qualified loops so that the compiler vectorises them.
+void row_minimum5(const float* __restrict in, int cols, float* __restrict known, float* __restrict out) noexcept {
+  constexpr float kInf = kUnknownAsInf;
+  for (int c = 0; c < cols; ++c) known[c] = in[c] > 0.0f ? in[c] : kInf;
+  const int inner_begin = std::min(2, cols), inner_end = std::max(inner_begin, cols - 2);
+  for (int c = 0; c < inner_begin; ++c) {
+    float m = kInf;
+    for (int k = 0; k <= std::min(cols - 1, c + 2); ++k) m = std::min(m, known[k]);
+    out[c] = m;
+  }
+  for (int k = inner_begin; k < inner_end; ++k) {
+    out[k] = std::min(std::min(std::min(known[k - 2], known[k - 1]), std::min(known[k + 1], known[k + 2])), known[k]);
+  }
+  for (int c = inner_end; c < cols; ++c) {
+    float m = kInf;
+    for (int k = std::max(0, c - 2); k < cols; ++k) m = std::min(m, known[k]);
+    out[c] = m;
   }
 }
 
+void copy_row(const float* __restrict in, int cols, float* __restrict out) noexcept {
+  for (int c = 0; c < cols; ++c) out[c] = in[c];
+}
+
+void min_into(const float* __restrict in, int cols, float* __restrict out) noexcept {
+  for (int c = 0; c < cols; ++c) out[c] = std::min(out[c], in[c]);
+}
+
+// Known cells keep their value; unknown ones take the window minimum, or stay 0 when the window has no value.
+void fill_unknown(const float* __restrict in, int cols, float* __restrict out) noexcept {
+  for (int c = 0; c < cols; ++c) out[c] = in[c] != 0.0f ? in[c] : (out[c] < kUnknownAsInf ? out[c] : 0.0f);
+}
+
+}  // namespace
+
 void dilate_unknown(std::span<const float> src, int rows, int cols, std::span<float> scratch,
                     std::span<float> dst) noexcept {
-  constexpr float kInf = std::numeric_limits<float>::infinity();
   constexpr int kRadius = 2;  // 5 x 5 window = the 24-neighbourhood
-  // The minimum over a square window is separable: first along each row (into scratch), then along each column.
-  // Zero (unknown) values do not take part, so they read as +inf; dst holds that copy during the row pass. Every
-  // loop is a plain branch-free pass over a row so that the compiler vectorises it.
-  const std::size_t n = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
-  for (std::size_t i = 0; i < n; ++i) dst[i] = src[i] > 0.0f ? src[i] : kInf;
+  constexpr int kRing = 2 * kRadius + 1;
+  // The minimum over a square window is separable: first along each row, then along each column. The row minima
+  // live in a ring of five rows at the start of `scratch` and row r of dst serves as the row of known values
+  // before it is written, so every row is read once from src and written once to dst (min is exact in any
+  // order). Zero (unknown) values do not take part, so they read as +inf.
   const auto ucols = static_cast<std::size_t>(cols);
+  const auto row_of = [ucols](std::span<float> v, int r) noexcept { return v.data() + static_cast<std::size_t>(r) * ucols; };
+  const auto ring = [&](int r) noexcept { return row_of(scratch, r % kRing); };
+  const auto row_minimum = [&](int r) noexcept {
+    row_minimum5(src.data() + static_cast<std::size_t>(r) * ucols, cols, row_of(dst, r), ring(r));
+  };
+  for (int r = 0; r < std::min(rows, kRadius); ++r) row_minimum(r);
   for (int r = 0; r < rows; ++r) {
-    const float* in = dst.data() + static_cast<std::size_t>(r) * ucols;
-    float* out = scratch.data() + static_cast<std::size_t>(r) * ucols;
-    const int inner_begin = std::min(kRadius, cols), inner_end = std::max(inner_begin, cols - kRadius);
-    for (int c = 0; c < inner_begin; ++c) {
-      float m = kInf;
-      for (int k = 0; k <= std::min(cols - 1, c + kRadius); ++k) m = std::min(m, in[k]);
-      out[c] = m;
-    }
-    for (int k = inner_begin; k < inner_end; ++k) {
-      out[k] = std::min(std::min(std::min(in[k - 2], in[k - 1]), std::min(in[k + 1], in[k + 2])), in[k]);
-    }
-    for (int c = inner_end; c < cols; ++c) {
-      float m = kInf;
-      for (int k = std::max(0, c - kRadius); k < cols; ++k) m = std::min(m, in[k]);
-      out[c] = m;
-    }
-  }
-  for (int r = 0; r < rows; ++r) {
+    if (r + kRadius < rows) row_minimum(r + kRadius);
     const int lo = std::max(0, r - kRadius), hi = std::min(rows - 1, r + kRadius);
-    const float* in = src.data() + static_cast<std::size_t>(r) * ucols;
-    float* out = dst.data() + static_cast<std::size_t>(r) * ucols;
-    const float* s0 = scratch.data() + static_cast<std::size_t>(lo) * ucols;
-    for (int c = 0; c < cols; ++c) out[c] = s0[c];
-    for (int k = lo + 1; k <= hi; ++k) {
-      const float* s = scratch.data() + static_cast<std::size_t>(k) * ucols;
-      for (int c = 0; c < cols; ++c) out[c] = std::min(out[c], s[c]);
-    }
-    for (int c = 0; c < cols; ++c) out[c] = in[c] != 0.0f ? in[c] : (out[c] < kInf ? out[c] : 0.0f);
+    float* out = row_of(dst, r);
+    copy_row(ring(lo), cols, out);
+    for (int k = lo + 1; k <= hi; ++k) min_into(ring(k), cols, out);
+    fill_unknown(src.data() + static_cast<std::size_t>(r) * ucols, cols, out);
   }
 }
+
+namespace {
+
+// Eq. 7 for cell i (row r, column c) of src: the new value, or the centre when the cell is not filtered. `flat` are
+// the eight neighbour offsets in the flat index (column then row, per offset), `offsets` the same in cells.
+float extremum_cell(std::span<const float> src, int rows, int cols, int r, int c, bool interior,
+                    const std::array<int, 4>& offsets, const std::array<std::ptrdiff_t, 8>& flat) noexcept {
+  const std::size_t i = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
+  const float centre = src[i];
+  if (centre <= 0.0f) return centre;
+  std::array<float, 8> v{};
+  int n = 0;
+  if (interior) {
+    // Every neighbour is inside the grid: no bounds checks.
+    const float* p = src.data() + i;
+    for (std::size_t k = 0; k < 8; ++k) {
+      const float x = p[flat[k]];
+      if (x > 0.0f) v[static_cast<std::size_t>(n++)] = x;
+    }
+  } else {
+    for (int a : offsets) {
+      const int cc = c + a;
+      if (cc >= 0 && cc < cols) {
+        const float x = src[i - static_cast<std::size_t>(c) + static_cast<std::size_t>(cc)];
+        if (x > 0.0f) v[static_cast<std::size_t>(n++)] = x;
+      }
+      const int rr = r + a;
+      if (rr >= 0 && rr < rows) {
+        const float x = src[static_cast<std::size_t>(rr) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c)];
+        if (x > 0.0f) v[static_cast<std::size_t>(n++)] = x;
+      }
+    }
+  }
+  if (n < 2) return centre;
+  float lo = v[0], hi = v[0], sum = 0.0f;
+  for (int k = 0; k < n; ++k) {
+    lo = std::min(lo, v[static_cast<std::size_t>(k)]);
+    hi = std::max(hi, v[static_cast<std::size_t>(k)]);
+    sum += v[static_cast<std::size_t>(k)];
+  }
+  if (centre < hi && centre > lo) return centre;  // not a local extremum
+  if (hi == lo) return lo;                        // equal weights of equal values: Eq. 7 gives that value
+  const float ave = sum / static_cast<float>(n);
+  float wsum = 0.0f, acc = 0.0f;
+  for (int k = 0; k < n; ++k) {
+    const float d = std::fabs(v[static_cast<std::size_t>(k)] - ave) + kXi;
+    const float w = 1.0f / (d * d);
+    wsum += w;
+    acc += w * v[static_cast<std::size_t>(k)];
+  }
+  return acc / wsum;
+}
+
+#if defined(__SSE2__)
+// Interior columns [begin, end) of row r, four cells at a time: a branch-free screen finds the cells that are
+// positive local extrema (ties included) with two or more positive neighbours, and only those take the exact
+// one-cell path; every other cell is copied, as in extremum_cell.
+void extremum_row_sse2(std::span<const float> src, int rows, int cols, int r, int begin, int end,
+                       const std::array<int, 4>& offsets, const std::array<std::ptrdiff_t, 8>& flat,
+                       std::span<float> dst) noexcept {
+  const __m128 zero = _mm_setzero_ps(), inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+  const __m128i one_int = _mm_set1_epi32(1);  // n > 1: two or more positive neighbours
+  const std::size_t row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
+  int c = begin;
+  for (; c + 4 <= end; c += 4) {
+    const float* p = src.data() + row0 + static_cast<std::size_t>(c);
+    const __m128 centre = _mm_loadu_ps(p);
+    _mm_storeu_ps(dst.data() + row0 + static_cast<std::size_t>(c), centre);
+    if (_mm_movemask_ps(_mm_cmpgt_ps(centre, zero)) == 0) continue;
+    __m128 lo = inf, hi = zero;
+    __m128i n = _mm_setzero_si128();
+    for (std::size_t k = 0; k < 8; ++k) {
+      const __m128 x = _mm_loadu_ps(p + flat[k]);
+      const __m128 positive = _mm_cmpgt_ps(x, zero);
+      n = _mm_sub_epi32(n, _mm_castps_si128(positive));  // mask -1 per positive neighbour
+      lo = _mm_min_ps(lo, _mm_or_ps(_mm_and_ps(positive, x), _mm_andnot_ps(positive, inf)));
+      hi = _mm_max_ps(hi, _mm_and_ps(positive, x));
+    }
+    const __m128 inside = _mm_and_ps(_mm_cmplt_ps(centre, hi), _mm_cmpgt_ps(centre, lo));
+    const __m128 enough = _mm_castsi128_ps(_mm_cmpgt_epi32(n, one_int));
+    const __m128 filtered = _mm_andnot_ps(inside, _mm_and_ps(enough, _mm_cmpgt_ps(centre, zero)));
+    if (_mm_movemask_ps(filtered) == 0) continue;
+    // All positive neighbours equal (common where the dilation copied one value): Eq. 7 gives that value.
+    const __m128 flat_top = _mm_and_ps(filtered, _mm_cmpeq_ps(lo, hi));
+    _mm_storeu_ps(dst.data() + row0 + static_cast<std::size_t>(c),
+                  _mm_or_ps(_mm_and_ps(flat_top, lo), _mm_andnot_ps(flat_top, centre)));
+    const int work = _mm_movemask_ps(_mm_andnot_ps(flat_top, filtered));
+    for (int lane = 0; lane < 4; ++lane) {
+      if ((work >> lane) & 1) {
+        dst[row0 + static_cast<std::size_t>(c + lane)] = extremum_cell(src, rows, cols, r, c + lane, true, offsets, flat);
+      }
+    }
+  }
+  for (; c < end; ++c) {
+    dst[row0 + static_cast<std::size_t>(c)] = extremum_cell(src, rows, cols, r, c, true, offsets, flat);
+  }
+}
+#endif
+
+}  // namespace
 
 void extremum_filter(std::span<const float> src, int rows, int cols, int offset_near, int offset_far,
                      std::span<float> dst) noexcept {
@@ -100,55 +237,21 @@ void extremum_filter(std::span<const float> src, int rows, int cols, int offset_
   }
   for (int r = 0; r < rows; ++r) {
     const bool inner_row = r >= reach && r + reach < rows;
-    for (int c = 0; c < cols; ++c) {
-      const std::size_t i = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
-      const float centre = src[i];
-      dst[i] = centre;
-      if (centre <= 0.0f) continue;
-      std::array<float, 8> v{};
-      int n = 0;
-      if (inner_row && c >= reach && c + reach < cols) {
-        // Every neighbour is inside the grid: no bounds checks.
-        const float* p = src.data() + i;
-        for (std::size_t k = 0; k < 8; ++k) {
-          const float x = p[flat[k]];
-          if (x > 0.0f) v[static_cast<std::size_t>(n++)] = x;
-        }
-      } else {
-        for (int a : offsets) {
-          const int cc = c + a;
-          if (cc >= 0 && cc < cols) {
-            const float x = src[i - static_cast<std::size_t>(c) + static_cast<std::size_t>(cc)];
-            if (x > 0.0f) v[static_cast<std::size_t>(n++)] = x;
-          }
-          const int rr = r + a;
-          if (rr >= 0 && rr < rows) {
-            const float x = src[static_cast<std::size_t>(rr) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c)];
-            if (x > 0.0f) v[static_cast<std::size_t>(n++)] = x;
-          }
-        }
-      }
-      if (n < 2) continue;
-      float lo = v[0], hi = v[0], sum = 0.0f;
-      for (int k = 0; k < n; ++k) {
-        lo = std::min(lo, v[static_cast<std::size_t>(k)]);
-        hi = std::max(hi, v[static_cast<std::size_t>(k)]);
-        sum += v[static_cast<std::size_t>(k)];
-      }
-      if (centre < hi && centre > lo) continue;  // not a local extremum
-      if (hi == lo) {
-        dst[i] = lo;  // equal weights of equal values: Eq. 7 gives that value
-        continue;
-      }
-      const float ave = sum / static_cast<float>(n);
-      float wsum = 0.0f, acc = 0.0f;
-      for (int k = 0; k < n; ++k) {
-        const float d = std::fabs(v[static_cast<std::size_t>(k)] - ave) + kXi;
-        const float w = 1.0f / (d * d);
-        wsum += w;
-        acc += w * v[static_cast<std::size_t>(k)];
-      }
-      dst[i] = acc / wsum;
+    const std::size_t row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
+    const int inner_begin = inner_row ? std::min(reach, cols) : cols;
+    const int inner_end = inner_row ? std::max(inner_begin, cols - reach) : cols;
+    for (int c = 0; c < inner_begin; ++c) {
+      dst[row0 + static_cast<std::size_t>(c)] = extremum_cell(src, rows, cols, r, c, false, offsets, flat);
+    }
+#if defined(__SSE2__)
+    extremum_row_sse2(src, rows, cols, r, inner_begin, inner_end, offsets, flat, dst);
+#else
+    for (int c = inner_begin; c < inner_end; ++c) {
+      dst[row0 + static_cast<std::size_t>(c)] = extremum_cell(src, rows, cols, r, c, true, offsets, flat);
+    }
+#endif
+    for (int c = inner_end; c < cols; ++c) {
+      dst[row0 + static_cast<std::size_t>(c)] = extremum_cell(src, rows, cols, r, c, false, offsets, flat);
     }
   }
 }
@@ -180,6 +283,32 @@ int label_points(const PointsView& points, std::span<const int32_t> pixel_cell, 
     }
   }
   return ground;
+}
+
+void mark_obstacle_cells(std::span<const uint8_t> cell_state, std::span<const uint16_t> cell_ground_points,
+                         std::span<const uint16_t> cell_obstacle_points, std::span<uint8_t> obstacle) noexcept {
+  const std::size_t n = obstacle.size();
+  constexpr auto kObstacleCell = static_cast<uint8_t>(CellState::kObstacle);
+  std::size_t c = 0;
+#if defined(__SSE2__)
+  // Sixteen cells at a time. The counts are unsigned: flipping the sign bit makes the signed compare an unsigned one.
+  const __m128i state_obstacle = _mm_set1_epi8(static_cast<char>(kObstacleCell));
+  const __m128i sign = _mm_set1_epi16(static_cast<short>(0x8000)), one = _mm_set1_epi8(1);
+  const auto more_obstacle = [&](std::size_t i) noexcept {
+    const __m128i ground = _mm_xor_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(cell_ground_points.data() + i)), sign);
+    const __m128i other = _mm_xor_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(cell_obstacle_points.data() + i)), sign);
+    return _mm_cmpgt_epi16(other, ground);  // 0xFFFF per cell where obstacle points > ground points
+  };
+  for (; c + 16 <= n; c += 16) {
+    const __m128i by_points = _mm_packs_epi16(more_obstacle(c), more_obstacle(c + 8));  // -1 / 0 per cell
+    const __m128i by_state =
+        _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(cell_state.data() + c)), state_obstacle);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(obstacle.data() + c), _mm_and_si128(_mm_or_si128(by_points, by_state), one));
+  }
+#endif
+  for (; c < n; ++c) {
+    obstacle[c] = (cell_state[c] == kObstacleCell || cell_obstacle_points[c] > cell_ground_points[c]) ? 1 : 0;
+  }
 }
 
 int mark_steps(std::span<const float> g, int rows, int cols, const GroundModelParams& params,
@@ -220,7 +349,26 @@ int mark_steps(std::span<const float> g, int rows, int cols, const GroundModelPa
     }
   };
   const std::size_t cells = static_cast<std::size_t>(rows) * row_stride;
-  for (std::size_t i = 0; i < cells; ++i) {
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  // Most cells have no flag: skip them sixteen at a time. Marks set bit 7 only, so the flags read (bits 0-3) are
+  // those of the flag pass.
+  const __m128i flag_bits = _mm_set1_epi8(0x0F);
+  for (; i + 16 <= cells; i += 16) {
+    const __m128i block = _mm_loadu_si128(reinterpret_cast<const __m128i*>(step.data() + i));
+    const int flagged = _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_and_si128(block, flag_bits), _mm_setzero_si128()));
+    if (flagged == 0xFFFF) continue;
+    for (std::size_t j = i; j < i + 16; ++j) {
+      const unsigned f = step[j] & 0x0Fu;
+      if (f == 0) continue;
+      if (f & 1u) mark_from(j, 1, 1, limit1);
+      if (f & 2u) mark_from(j, 1, 2, limit2);
+      if (f & 4u) mark_from(j, row_stride, 1, limit1);
+      if (f & 8u) mark_from(j, row_stride, 2, limit2);
+    }
+  }
+#endif
+  for (; i < cells; ++i) {
     const unsigned f = step[i] & 0x0Fu;
     if (f == 0) continue;
     if (f & 1u) mark_from(i, 1, 1, limit1);
@@ -228,9 +376,12 @@ int mark_steps(std::span<const float> g, int rows, int cols, const GroundModelPa
     if (f & 4u) mark_from(i, row_stride, 1, limit1);
     if (f & 8u) mark_from(i, row_stride, 2, limit2);
   }
-  for (std::size_t i = 0; i < cells; ++i) step[i] = static_cast<uint8_t>(step[i] >> 7);
   int n = 0;
-  for (uint8_t s : step) n += s;
+  for (std::size_t k = 0; k < cells; ++k) {
+    const auto s = static_cast<uint8_t>(step[k] >> 7);
+    step[k] = s;
+    n += s;
+  }
   return n;
 }
 

@@ -55,6 +55,11 @@ int label_points(const PointsView& points, std::span<const int32_t> pixel_cell, 
                  const GroundModelParams& params, std::span<uint8_t> point_label,
                  std::span<uint16_t> cell_ground_points, std::span<uint16_t> cell_obstacle_points) noexcept;
 
+// Obstacle cells for reachability and output (docs/perception.md): Max-Min obstacle cells, and cells where Eq. 4
+// obstacle points outnumber ground points. obstacle[c] = 1 or 0.
+void mark_obstacle_cells(std::span<const uint8_t> cell_state, std::span<const uint16_t> cell_ground_points,
+                         std::span<const uint16_t> cell_obstacle_points, std::span<uint8_t> obstacle) noexcept;
+
 // Steps (kerbs): for every pair of 4-neighbours with G > 0 whose heights differ by more than params.max_step_m, and
 // every pair two apart in a row or column that differ by more than params.max_step2_m, the cells of the pair (and
 // the one between) that stand more than half the threshold above the pair's lower end are marked. The lower side of

@@ -6,6 +6,10 @@
 
 #include <Eigen/Eigenvalues>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "pipeline/stages/polar.h"
 
 namespace drivable::pipeline {
@@ -60,6 +64,9 @@ PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params
   const float ring_m = (params.max_distance_m - params.min_distance_m) / static_cast<float>(kPlaneRings);
   const float min2 = params.min_distance_m * params.min_distance_m;
   const float max2 = params.max_distance_m * params.max_distance_m;
+  // The height of each bin's lowest return so far, beside its index: the comparison then needs no load through
+  // the index (a dependent load per point on this pass).
+  std::array<float, kPlaneBins> best_z;
   const std::size_t n = points.size();
   for (std::size_t i = 0; i < n; ++i) {
     if (!(points.range_m[i] > 0.0f)) continue;
@@ -68,8 +75,12 @@ PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params
     if (r2 < min2 || r2 >= max2) continue;
     const int sector = azimuth_bin(y, x, kPlaneSectors);
     const int ring = std::min(kPlaneRings - 1, static_cast<int>((std::sqrt(r2) - params.min_distance_m) / ring_m));
-    int32_t& best = bin_best[static_cast<std::size_t>(sector * kPlaneRings + ring)];
-    if (best < 0 || points.z[i] < points.z[static_cast<std::size_t>(best)]) best = static_cast<int32_t>(i);
+    const auto b = static_cast<std::size_t>(sector * kPlaneRings + ring);
+    const float z = points.z[i];
+    if (bin_best[b] < 0 || z < best_z[b]) {
+      bin_best[b] = static_cast<int32_t>(i);
+      best_z[b] = z;
+    }
   }
   // The first fit uses only the two nearest populated rings of each sector: the ground the vehicle stands on, so
   // that a larger raised area further out (sidewalks, a parking deck) cannot pull the plane up to itself.
@@ -127,7 +138,24 @@ std::array<float, 9> level_rotation(const MountEstimate& mount) noexcept {
 void level_points(const PointsView& points, const std::array<float, 9>& m, float height_m, std::span<float> x,
                   std::span<float> y, std::span<float> z) noexcept {
   const std::size_t n = points.size();
-  for (std::size_t i = 0; i < n; ++i) {
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  // Four points at a time by hand (the compiler leaves this loop scalar), with the scalar operation order.
+  const auto splat = [](float v) noexcept { return _mm_set1_ps(v); };
+  const __m128 m0 = splat(m[0]), m1 = splat(m[1]), m2 = splat(m[2]), m3 = splat(m[3]), m4 = splat(m[4]);
+  const __m128 m5 = splat(m[5]), m6 = splat(m[6]), m7 = splat(m[7]), m8 = splat(m[8]), h = splat(height_m);
+  const auto row = [](__m128 a, __m128 b, __m128 c, __m128 px, __m128 py, __m128 pz) noexcept {
+    return _mm_add_ps(_mm_add_ps(_mm_mul_ps(a, px), _mm_mul_ps(b, py)), _mm_mul_ps(c, pz));
+  };
+  for (; i + 4 <= n; i += 4) {
+    const __m128 px = _mm_loadu_ps(points.x.data() + i), py = _mm_loadu_ps(points.y.data() + i);
+    const __m128 pz = _mm_loadu_ps(points.z.data() + i);
+    _mm_storeu_ps(x.data() + i, row(m0, m1, m2, px, py, pz));
+    _mm_storeu_ps(y.data() + i, row(m3, m4, m5, px, py, pz));
+    _mm_storeu_ps(z.data() + i, _mm_add_ps(row(m6, m7, m8, px, py, pz), h));
+  }
+#endif
+  for (; i < n; ++i) {
     const float px = points.x[i], py = points.y[i], pz = points.z[i];
     x[i] = m[0] * px + m[1] * py + m[2] * pz;
     y[i] = m[3] * px + m[4] * py + m[5] * pz;

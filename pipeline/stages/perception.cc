@@ -179,13 +179,7 @@ void GroundStage::process(Frame& frame) noexcept {
   label_points(points, pixel_cell, b.ground_g, params_, head(b.point_label, pixels_of(frame)), b.cell_ground_points,
                b.cell_obstacle_points);
   mark_steps(b.ground_g, grid_.rows, grid_.cols, params_, b.step_cell);
-  const std::size_t n = grid_.cells();
-  for (std::size_t c = 0; c < n; ++c) {
-    b.obstacle_cell[c] = (b.cell_state[c] == static_cast<uint8_t>(CellState::kObstacle) ||
-                          b.cell_obstacle_points[c] > b.cell_ground_points[c])
-                             ? 1
-                             : 0;
-  }
+  mark_obstacle_cells(b.cell_state, b.cell_ground_points, b.cell_obstacle_points, b.obstacle_cell);
 }
 
 // ----------------------------------------------------------------------------------------------------------------- road

@@ -3,15 +3,15 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <numbers>
 
-#if defined(__SSE__)
-#include <xmmintrin.h>
-#endif
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+
+#include "pipeline/stages/smoothness_angles.h"
 
 namespace drivable::pipeline {
 namespace {
@@ -20,29 +20,20 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr float kPi = std::numbers::pi_v<float>;
 constexpr float kDegToRad = kPi / 180.0f;
 
-// 1 / sqrt(v) for v > 0: the SSE estimate (12 bits) refined by one Newton step (about 23 bits), several times
-// cheaper than a square root and a division on the per-pixel path of Eq. 9.
-[[maybe_unused]] float inv_sqrt(float v) noexcept {
-#if defined(__SSE__)
-  const float y = _mm_cvtss_f32(_mm_rsqrt_ss(_mm_set_ss(v)));
-  return y * (1.5f - 0.5f * v * y * y);
-#else
-  return 1.0f / std::sqrt(v);
-#endif
-}
-
-// acos with an error below 1e-4 rad: Abramowitz & Stegun 4.4.45 on [0, 1], mirrored for negative arguments.
-[[maybe_unused]] float fast_acos(float x) noexcept {
-  const float a = std::min(std::fabs(x), 1.0f);
-  const float one_minus = 1.0f - a;
-  const float root = one_minus > 0.0f ? one_minus * inv_sqrt(one_minus) : 0.0f;
-  const float r = root * (1.5707288f + a * (-0.2121144f + a * (0.0742610f - 0.0187293f * a)));
-  return x < 0.0f ? kPi - r : r;
-}
-
-float distance(const PointsView& p, std::size_t a, std::size_t b) noexcept {
+float squared_distance(const PointsView& p, std::size_t a, std::size_t b) noexcept {
   const float dx = p.x[a] - p.x[b], dy = p.y[a] - p.y[b], dz = p.z[a] - p.z[b];
-  return std::sqrt(dx * dx + dy * dy + dz * dz);
+  return dx * dx + dy * dy + dz * dz;
+}
+
+float distance(const PointsView& p, std::size_t a, std::size_t b) noexcept { return std::sqrt(squared_distance(p, a, b)); }
+
+// v = sqrt(v) element-wise (v >= 0).
+void sqrt_in_place(std::span<float> v) noexcept {
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  for (; i + 4 <= v.size(); i += 4) _mm_storeu_ps(v.data() + i, _mm_sqrt_ps(_mm_loadu_ps(v.data() + i)));
+#endif
+  for (; i < v.size(); ++i) v[i] = std::sqrt(v[i]);
 }
 
 // Population variance of gaps[0..n); +inf when fewer than two gaps (fewer than three points).
@@ -61,79 +52,134 @@ float side_deviation(const float* left_gaps, int n_left, const float* right_gaps
   return std::sqrt(std::min(gap_variance(left_gaps, n_left - 1), gap_variance(right_gaps, n_right - 1)));
 }
 
-// s_a of Eq. 9: pi minus the mean angle between p -> L_n and p -> R_n; +inf without a pair.
+// before[lane] = v[lane - off] - v[lane], after[lane] = v[lane + off] - v[lane] for the kAngleLanes lanes.
+void offset_differences(const float* v, std::ptrdiff_t off, std::array<float, kAngleLanes>& before,
+                        std::array<float, kAngleLanes>& after) noexcept {
+#if defined(__SSE2__)
+  for (std::size_t half = 0; half < static_cast<std::size_t>(kAngleLanes); half += 4) {
+    const float* centre = v + half;
+    const __m128 c = _mm_loadu_ps(centre);
+    _mm_store_ps(before.data() + half, _mm_sub_ps(_mm_loadu_ps(centre - off), c));
+    _mm_store_ps(after.data() + half, _mm_sub_ps(_mm_loadu_ps(centre + off), c));
+  }
+#else
+  for (std::ptrdiff_t lane = 0; lane < kAngleLanes; ++lane) {
+    before[static_cast<std::size_t>(lane)] = v[lane - off] - v[lane];
+    after[static_cast<std::size_t>(lane)] = v[lane + off] - v[lane];
+  }
+#endif
+}
+
+// Writes the vectors p -> L_n, p -> R_n of one pixel into `lane` of the batch (n < pairs).
+void fill_lane(const PointsView& p, std::size_t centre, const int32_t* left, const int32_t* right, int pairs,
+               std::size_t lane, AngleBatch& batch) noexcept {
+  const float cx = p.x[centre], cy = p.y[centre], cz = p.z[centre];
+  for (int k = 0; k < pairs; ++k) {
+    const auto l = static_cast<std::size_t>(left[k]), r = static_cast<std::size_t>(right[k]);
+    const auto uk = static_cast<std::size_t>(k);
+    batch.ax[uk][lane] = p.x[l] - cx;
+    batch.ay[uk][lane] = p.y[l] - cy;
+    batch.az[uk][lane] = p.z[l] - cz;
+    batch.bx[uk][lane] = p.x[r] - cx;
+    batch.by[uk][lane] = p.y[r] - cy;
+    batch.bz[uk][lane] = p.z[r] - cz;
+  }
+}
+
+// Zero vectors (angle 0, sums unchanged) in `lane` for pairs [from, to).
+void clear_lane(std::size_t lane, int from, int to, AngleBatch& batch) noexcept {
+  for (int k = from; k < to; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    batch.ax[uk][lane] = batch.ay[uk][lane] = batch.az[uk][lane] = 0.0f;
+    batch.bx[uk][lane] = batch.by[uk][lane] = batch.bz[uk][lane] = 0.0f;
+  }
+}
+
+// s_a from the angle sum of `pairs` pairs: pi minus the mean angle (the paper's mean, summed nearest first).
+float angle_term(float angle_sum, int pairs) noexcept { return kPi - angle_sum / static_cast<float>(pairs); }
+
+// s_a of Eq. 9 for one pixel; +inf without a pair.
 float angle_smoothness(const PointsView& p, std::size_t centre, const int32_t* left, int n_left, const int32_t* right,
                        int n_right) noexcept {
   const int pairs = std::min(n_left, n_right);
   if (pairs == 0) return kInf;
-  const float cx = p.x[centre], cy = p.y[centre], cz = p.z[centre];
-  // Gather first, then a branch-free loop the compiler can vectorise.
-  std::array<float, kMaxSmoothnessNeighbours> ax, ay, az, bx, by, bz;  // first `pairs` entries used
-  for (int k = 0; k < pairs; ++k) {
-    const auto l = static_cast<std::size_t>(left[k]), r = static_cast<std::size_t>(right[k]);
-    const auto uk = static_cast<std::size_t>(k);
-    ax[uk] = p.x[l] - cx;
-    ay[uk] = p.y[l] - cy;
-    az[uk] = p.z[l] - cz;
-    bx[uk] = p.x[r] - cx;
-    by[uk] = p.y[r] - cy;
-    bz[uk] = p.z[r] - cz;
-  }
-  std::array<float, kMaxSmoothnessNeighbours> angle;
-#if defined(__SSE2__)
-  // Four pairs at a time with the same operations in the same order as the scalar path (bit-identical angles); the
-  // lanes past `pairs` are zero vectors (cosine 1) and are not summed.
-  const int padded = (pairs + 3) & ~3;
-  for (int k = pairs; k < padded; ++k) {
-    const auto uk = static_cast<std::size_t>(k);
-    ax[uk] = ay[uk] = az[uk] = bx[uk] = by[uk] = bz[uk] = 0.0f;
-  }
-  const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f), half = _mm_set1_ps(0.5f);
-  const __m128 three_halves = _mm_set1_ps(1.5f), pi = _mm_set1_ps(kPi);
-  const __m128 sign = _mm_set1_ps(-0.0f);
-  const auto rsqrt = [&](__m128 v) noexcept {
-    const __m128 y = _mm_rsqrt_ps(v);
-    return _mm_mul_ps(y, _mm_sub_ps(three_halves, _mm_mul_ps(_mm_mul_ps(_mm_mul_ps(half, v), y), y)));
-  };
-  for (int k = 0; k < padded; k += 4) {
-    const auto uk = static_cast<std::size_t>(k);
-    const __m128 vax = _mm_loadu_ps(&ax[uk]), vay = _mm_loadu_ps(&ay[uk]), vaz = _mm_loadu_ps(&az[uk]);
-    const __m128 vbx = _mm_loadu_ps(&bx[uk]), vby = _mm_loadu_ps(&by[uk]), vbz = _mm_loadu_ps(&bz[uk]);
-    const __m128 na = _mm_add_ps(_mm_add_ps(_mm_mul_ps(vax, vax), _mm_mul_ps(vay, vay)), _mm_mul_ps(vaz, vaz));
-    const __m128 nb = _mm_add_ps(_mm_add_ps(_mm_mul_ps(vbx, vbx), _mm_mul_ps(vby, vby)), _mm_mul_ps(vbz, vbz));
-    const __m128 norms2 = _mm_mul_ps(na, nb);
-    const __m128 dot = _mm_add_ps(_mm_add_ps(_mm_mul_ps(vax, vbx), _mm_mul_ps(vay, vby)), _mm_mul_ps(vaz, vbz));
-    const __m128 has_norm = _mm_cmpgt_ps(norms2, zero);
-    // Lanes with a zero norm take cosine 1; rsqrt of 0 (inf) is masked out.
-    const __m128 cosine = _mm_or_ps(_mm_and_ps(has_norm, _mm_mul_ps(dot, rsqrt(norms2))), _mm_andnot_ps(has_norm, one));
-    // fast_acos, lane by lane.
-    const __m128 a = _mm_min_ps(one, _mm_andnot_ps(sign, cosine));
-    const __m128 one_minus = _mm_sub_ps(one, a);
-    const __m128 positive = _mm_cmpgt_ps(one_minus, zero);
-    const __m128 root = _mm_and_ps(positive, _mm_mul_ps(one_minus, rsqrt(one_minus)));
-    const __m128 poly = _mm_add_ps(
-        _mm_set1_ps(1.5707288f),
-        _mm_mul_ps(a, _mm_add_ps(_mm_set1_ps(-0.2121144f),
-                                 _mm_mul_ps(a, _mm_sub_ps(_mm_set1_ps(0.0742610f), _mm_mul_ps(_mm_set1_ps(0.0187293f), a))))));
-    const __m128 r = _mm_mul_ps(root, poly);
-    const __m128 negative = _mm_cmplt_ps(cosine, zero);
-    _mm_storeu_ps(&angle[uk], _mm_or_ps(_mm_and_ps(negative, _mm_sub_ps(pi, r)), _mm_andnot_ps(negative, r)));
-  }
-#else
-  for (int k = 0; k < pairs; ++k) {
-    const auto uk = static_cast<std::size_t>(k);
-    const float norms2 = (ax[uk] * ax[uk] + ay[uk] * ay[uk] + az[uk] * az[uk]) *
-                         (bx[uk] * bx[uk] + by[uk] * by[uk] + bz[uk] * bz[uk]);
-    const float dot = ax[uk] * bx[uk] + ay[uk] * by[uk] + az[uk] * bz[uk];
-    const float cosine = norms2 > 0.0f ? dot * inv_sqrt(norms2) : 1.0f;
-    angle[uk] = fast_acos(cosine);
-  }
-#endif
-  // Summed in order, as the paper's mean.
-  float angle_sum = 0.0f;
-  for (int k = 0; k < pairs; ++k) angle_sum += angle[static_cast<std::size_t>(k)];
-  return kPi - angle_sum / static_cast<float>(pairs);
+  AngleBatch batch{};
+  fill_lane(p, centre, left, right, pairs, 0, batch);
+  AngleSums sums{};
+  angle_sums(batch, pairs, sums);
+  return angle_term(sums[0], pairs);
 }
+
+// Pixels that passed Eq. 8, the slope test and s_d, waiting for their angles (computed kAngleLanes at a time).
+class AngleQueue {
+ public:
+  AngleQueue(const PointsView& points, float threshold, std::span<uint8_t> candidate) noexcept
+      : points_(points), threshold_(threshold), candidate_(candidate) {}
+
+  void push(std::size_t pixel, const int32_t* left, const int32_t* right, int pairs) noexcept {
+    const auto lane = static_cast<std::size_t>(lanes_);
+    fill_lane(points_, pixel, left, right, pairs, lane, batch_);
+    pixel_[lane] = pixel;
+    pairs_[lane] = pairs;
+    batch_pairs_ = std::max(batch_pairs_, pairs);
+    if (++lanes_ == kAngleLanes) flush();
+  }
+
+  // Eight consecutive pixels i0 .. i0 + 7 of one row whose neighbours are i -+ step * (n + 1), n < pairs (all in
+  // the row): the vectors are offset loads, the angles one batch; only the pixels flagged in `keep` can become
+  // candidates.
+  void push_run(std::size_t i0, int step, int pairs, const std::array<bool, kAngleLanes>& keep) noexcept {
+    const float* x = points_.x.data() + i0;
+    const float* y = points_.y.data() + i0;
+    const float* z = points_.z.data() + i0;
+    for (int k = 0; k < pairs; ++k) {
+      const auto uk = static_cast<std::size_t>(k);
+      const std::ptrdiff_t off = static_cast<std::ptrdiff_t>(step) * (k + 1);
+      offset_differences(x, off, run_.ax[uk], run_.bx[uk]);
+      offset_differences(y, off, run_.ay[uk], run_.by[uk]);
+      offset_differences(z, off, run_.az[uk], run_.bz[uk]);
+    }
+    AngleSums sums;
+    angle_sums(run_, pairs, sums);
+    for (std::size_t lane = 0; lane < static_cast<std::size_t>(kAngleLanes); ++lane) {
+      if (keep[lane] && angle_term(sums[lane], pairs) < threshold_) {
+        candidate_[i0 + lane] = 1;
+        ++count_;
+      }
+    }
+  }
+
+  // Decides every queued pixel; returns the candidates found so far.
+  int flush() noexcept {
+    if (lanes_ > 0) {
+      for (std::size_t lane = 0; lane < static_cast<std::size_t>(kAngleLanes); ++lane) {
+        const int used = lane < static_cast<std::size_t>(lanes_) ? pairs_[lane] : 0;
+        clear_lane(lane, used, batch_pairs_, batch_);
+      }
+      AngleSums sums;
+      angle_sums(batch_, batch_pairs_, sums);
+      for (std::size_t lane = 0; lane < static_cast<std::size_t>(lanes_); ++lane) {
+        if (angle_term(sums[lane], pairs_[lane]) < threshold_) {
+          candidate_[pixel_[lane]] = 1;
+          ++count_;
+        }
+      }
+    }
+    lanes_ = 0;
+    batch_pairs_ = 0;
+    return count_;
+  }
+
+ private:
+  const PointsView& points_;
+  float threshold_;
+  std::span<uint8_t> candidate_;
+  AngleBatch batch_;  // entries are written before they are read (fill_lane, clear_lane)
+  AngleBatch run_;    // push_run: pairs [0, pairs) written before they are read
+  std::array<std::size_t, kAngleLanes> pixel_{};
+  std::array<int, kAngleLanes> pairs_{};
+  int lanes_ = 0, batch_pairs_ = 0, count_ = 0;
+};
 
 // Eq. 9 given the neighbours (nearest first) and the gaps between consecutive neighbours of each side.
 Smoothness smoothness_core(const PointsView& p, std::size_t centre, const int32_t* left, int n_left,
@@ -152,6 +198,77 @@ bool too_steep(const PointsView& p, std::size_t a, std::size_t b, float slope, f
 
 bool is_ground(uint8_t label) noexcept { return label == static_cast<uint8_t>(PointLabel::kGround); }
 bool blocks_road(uint8_t label) noexcept { return label == static_cast<uint8_t>(PointLabel::kObstacle); }
+
+// Per lane, |z_a - z_b| > slope * horizontal distance + tolerance for a = centre + lane, b = other + lane (too_steep
+// for kAngleLanes pixels at once, the same operations).
+std::array<bool, kAngleLanes> run_too_steep(const PointsView& p, std::size_t centre, std::size_t other, float slope,
+                                            float tolerance_m) noexcept {
+  std::array<bool, kAngleLanes> steep{};
+#if defined(__SSE2__)
+  const __m128 vslope = _mm_set1_ps(slope), vtol = _mm_set1_ps(tolerance_m), sign = _mm_set1_ps(-0.0f);
+  for (std::size_t half = 0; half < steep.size(); half += 4) {
+    const std::size_t a = centre + half, b = other + half;
+    const __m128 dx = _mm_sub_ps(_mm_loadu_ps(p.x.data() + a), _mm_loadu_ps(p.x.data() + b));
+    const __m128 dy = _mm_sub_ps(_mm_loadu_ps(p.y.data() + a), _mm_loadu_ps(p.y.data() + b));
+    const __m128 dz = _mm_andnot_ps(sign, _mm_sub_ps(_mm_loadu_ps(p.z.data() + a), _mm_loadu_ps(p.z.data() + b)));
+    const __m128 limit = _mm_add_ps(_mm_mul_ps(vslope, _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)))), vtol);
+    const int bits = _mm_movemask_ps(_mm_cmpgt_ps(dz, limit));
+    for (std::size_t lane = 0; lane < 4; ++lane) steep[half + lane] = ((bits >> lane) & 1) != 0;
+  }
+#else
+  for (std::size_t lane = 0; lane < steep.size(); ++lane) steep[lane] = too_steep(p, centre + lane, other + lane, slope, tolerance_m);
+#endif
+  return steep;
+}
+
+// The Eq. 8 and slope tests of road_candidates for the kAngleLanes pixels i0 .. of one row (columns inside the row,
+// so their left / right neighbours need no wrap).
+std::array<bool, kAngleLanes> run_ground_tests(const PointsView& p, std::span<const uint8_t> label, std::size_t i0,
+                                               std::size_t ucols, bool has_up, bool has_down, float slope,
+                                               float tolerance_m) noexcept {
+  std::array<bool, kAngleLanes> keep{};
+  std::array<bool, kAngleLanes> steep_up{}, steep_down{};
+  if (has_up) steep_up = run_too_steep(p, i0, i0 + ucols, slope, tolerance_m);
+  if (has_down) steep_down = run_too_steep(p, i0, i0 - ucols, slope, tolerance_m);
+  for (std::size_t lane = 0; lane < keep.size(); ++lane) {
+    const std::size_t i = i0 + lane;
+    const uint8_t up = has_up ? label[i + ucols] : uint8_t{0};
+    const uint8_t down = has_down ? label[i - ucols] : uint8_t{0};
+    const bool blocked = blocks_road(up) || blocks_road(down) || blocks_road(label[i - 1]) || blocks_road(label[i + 1]);
+    const bool steep = (is_ground(up) && steep_up[lane]) || (is_ground(down) && steep_down[lane]);
+    keep[lane] = !blocked && !steep;
+  }
+  return keep;
+}
+
+// road_candidates for the eight ground pixels i0 .. i0 + 7 (ground-point index k0 ..) of a run of ground columns
+// that extends window * step columns beyond them on both sides: the left / right neighbours are k -+ step * (n + 1),
+// so their gaps are offset loads of gap_prev / gap_next. `keep` holds the results of run_ground_tests.
+void regular_run(std::size_t i0, int k0, int step, int window, float s_d_limit, std::array<bool, kAngleLanes> keep,
+                 std::span<const float> gap_prev, std::span<const float> gap_next, AngleQueue& angles) noexcept {
+  bool any = false;
+  for (bool k : keep) any = any || k;
+  if (!any) return;
+  GapBatch gaps;
+  const int n_gaps = window - 1;  // gaps between the window neighbours of one side
+  for (int k = 0; k < n_gaps; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    const int off = step * (k + 1);
+    const float* left = gap_prev.data() + (k0 - off);
+    const float* right = gap_next.data() + (k0 + off);
+    std::copy_n(left, kAngleLanes, gaps.left[uk].begin());
+    std::copy_n(right, kAngleLanes, gaps.right[uk].begin());
+  }
+  AngleSums s_d;
+  side_deviations(gaps, n_gaps, s_d);
+  any = false;
+  for (std::size_t lane = 0; lane < keep.size(); ++lane) {
+    keep[lane] = keep[lane] && s_d[lane] < s_d_limit;
+    any = any || keep[lane];
+  }
+  if (any) angles.push_run(i0, step, window, keep);
+}
+
 }  // namespace
 
 Smoothness beam_smoothness(const PointsView& points, int32_t centre, std::span<const int32_t> left,
@@ -186,7 +303,7 @@ int road_candidates(const PointsView& points, std::span<const uint8_t> point_lab
   const std::span<int32_t> prev = index_scratch.subspan(2 * ucols, ucols);
   const std::span<float> gap_next = gap_scratch.first(ucols);
   const std::span<float> gap_prev = gap_scratch.subspan(ucols, ucols);
-  int count = 0;
+  AngleQueue angles(points, params.angle_threshold_rad, candidate);
   for (int r = 0; r < rows; ++r) {
     const std::size_t row0 = static_cast<std::size_t>(r) * ucols;
     int m = 0;
@@ -206,11 +323,13 @@ int road_candidates(const PointsView& points, std::span<const uint8_t> point_lab
       while (q < k + m && col_of(q) - ck < step) ++q;
       const int nk = q < k + m ? (q < m ? q : q - m) : -1;
       next[static_cast<std::size_t>(k)] = nk;
-      if (nk >= 0) {
-        gap_next[static_cast<std::size_t>(k)] =
-            distance(points, row0 + static_cast<std::size_t>(ck), row0 + static_cast<std::size_t>(column[static_cast<std::size_t>(nk)]));
-      }
+      // Squared here, rooted below in one vector pass (the same correctly rounded square root as distance()).
+      gap_next[static_cast<std::size_t>(k)] =
+          nk >= 0 ? squared_distance(points, row0 + static_cast<std::size_t>(ck),
+                                     row0 + static_cast<std::size_t>(column[static_cast<std::size_t>(nk)]))
+                  : 0.0f;
     }
+    sqrt_in_place(gap_next.first(static_cast<std::size_t>(m)));
     for (int k = m - 1, q = m - 2 + m; k >= 0; --k) {
       // Walk down from k + m - 1 (the previous lap) in the doubled index space.
       if (q >= k + m) q = k + m - 1;
@@ -218,59 +337,103 @@ int road_candidates(const PointsView& points, std::span<const uint8_t> point_lab
       while (q > k && ck - col_of(q) < step) --q;
       const int pk = q > k ? (q < m ? q : q - m) : -1;
       prev[static_cast<std::size_t>(k)] = pk;
-      if (pk >= 0) {
+      if (pk >= 0 && next[static_cast<std::size_t>(pk)] == k) {
+        // The same pair, in the same order, as the forward gap of pk (always so for stride 1).
+        gap_prev[static_cast<std::size_t>(k)] = gap_next[static_cast<std::size_t>(pk)];
+      } else if (pk >= 0) {
         gap_prev[static_cast<std::size_t>(k)] =
             distance(points, row0 + static_cast<std::size_t>(column[static_cast<std::size_t>(pk)]), row0 + static_cast<std::size_t>(ck - cols));
       }
     }
     // Integer modulo is slow on this path: indices wrap by one compare instead.
     const auto wrap = [](int v, int n) noexcept { return v < 0 ? v + n : (v >= n ? v - n : v); };
-    for (int k = 0; k < m; ++k) {
-      const int c = column[static_cast<std::size_t>(k)];
+    // Eq. 8 on the four range-map neighbours (a neighbour without a point in the grid does not count) and the
+    // slope to the ground neighbours in the beams above and below.
+    const auto passes_ground_tests = [&](int c) noexcept {
       const std::size_t i = row0 + static_cast<std::size_t>(c);
-      // Eq. 8 on the four range-map neighbours (a neighbour without a point in the grid does not count).
       const uint8_t up = r + 1 < rows ? point_label[i + ucols] : uint8_t{0};
       const uint8_t down = r > 0 ? point_label[i - ucols] : uint8_t{0};
       const uint8_t left_label = point_label[row0 + static_cast<std::size_t>(wrap(c - 1, cols))];
       const uint8_t right_label = point_label[row0 + static_cast<std::size_t>(wrap(c + 1, cols))];
-      if (blocks_road(up) || blocks_road(down) || blocks_road(left_label) || blocks_road(right_label)) continue;
-      if ((is_ground(up) && too_steep(points, i, i + ucols, max_slope, params.slope_tolerance_m)) ||
-          (is_ground(down) && too_steep(points, i, i - ucols, max_slope, params.slope_tolerance_m))) {
+      if (blocks_road(up) || blocks_road(down) || blocks_road(left_label) || blocks_road(right_label)) return false;
+      return !((is_ground(up) && too_steep(points, i, i + ucols, max_slope, params.slope_tolerance_m)) ||
+               (is_ground(down) && too_steep(points, i, i - ucols, max_slope, params.slope_tolerance_m)));
+    };
+    const float s_d_limit = s_dth[static_cast<std::size_t>(r)];
+    for (int k = 0; k < m;) {
+      // Eight ground points in a run of ground columns that reaches span_cols beyond them on both sides (no wrap):
+      // every neighbour chain is k -+ step * (n + 1) with all `window` neighbours present, so the gaps and vectors
+      // are plain offset loads and s_d, s_a run eight pixels at a time with the operations of the one-pixel path.
+      if (window >= 3 && k >= span_cols && k + kAngleLanes + span_cols <= m &&
+          column[static_cast<std::size_t>(k + kAngleLanes - 1 + span_cols)] - column[static_cast<std::size_t>(k - span_cols)] ==
+              kAngleLanes - 1 + 2 * span_cols) {
+        const std::size_t i0 = row0 + static_cast<std::size_t>(column[static_cast<std::size_t>(k)]);
+        regular_run(i0, k, step, window, s_d_limit,
+                    run_ground_tests(points, point_label, i0, ucols, r + 1 < rows, r > 0, max_slope,
+                                     params.slope_tolerance_m),
+                    gap_prev, gap_next, angles);
+        k += kAngleLanes;
         continue;
       }
-
+      const int c = column[static_cast<std::size_t>(k)];
+      const std::size_t i = row0 + static_cast<std::size_t>(c);
+      if (!passes_ground_tests(c)) {
+        ++k;
+        continue;
+      }
       // Not value-initialised: only the first n_left / n_right entries are written and read (this runs per pixel).
       std::array<int32_t, kMaxSmoothnessNeighbours> left, right;
       std::array<float, kMaxSmoothnessNeighbours> left_gaps, right_gaps;
       int n_left = 0, n_right = 0;
-      for (int kk = prev[static_cast<std::size_t>(k)]; kk >= 0 && kk != k && n_left < window;
-           kk = prev[static_cast<std::size_t>(kk)]) {
-        const int col = column[static_cast<std::size_t>(kk)];
-        if (wrap(c - col, cols) > span_cols) break;
-        left[static_cast<std::size_t>(n_left)] = static_cast<int32_t>(row0) + col;
-        // Gap between this left neighbour and the next one further left.
-        left_gaps[static_cast<std::size_t>(n_left)] = gap_prev[static_cast<std::size_t>(kk)];
-        ++n_left;
-      }
-      for (int kk = next[static_cast<std::size_t>(k)]; kk >= 0 && kk != k && n_right < window;
-           kk = next[static_cast<std::size_t>(kk)]) {
-        const int col = column[static_cast<std::size_t>(kk)];
-        if (wrap(col - c, cols) > span_cols) break;
-        right[static_cast<std::size_t>(n_right)] = static_cast<int32_t>(row0) + col;
-        right_gaps[static_cast<std::size_t>(n_right)] = gap_next[static_cast<std::size_t>(kk)];
-        ++n_right;
+      if (step == 1) {
+        // Stride 1: the next / previous ground point is the neighbour in `column` (circular), so the chains are
+        // index arithmetic rather than dependent loads of next / prev.
+        for (int kk = k; n_left < window;) {
+          kk = kk == 0 ? m - 1 : kk - 1;
+          if (kk == k) break;
+          const int col = column[static_cast<std::size_t>(kk)];
+          if (wrap(c - col, cols) > span_cols) break;
+          left[static_cast<std::size_t>(n_left)] = static_cast<int32_t>(row0) + col;
+          left_gaps[static_cast<std::size_t>(n_left)] = gap_prev[static_cast<std::size_t>(kk)];
+          ++n_left;
+        }
+        for (int kk = k; n_right < window;) {
+          kk = kk + 1 == m ? 0 : kk + 1;
+          if (kk == k) break;
+          const int col = column[static_cast<std::size_t>(kk)];
+          if (wrap(col - c, cols) > span_cols) break;
+          right[static_cast<std::size_t>(n_right)] = static_cast<int32_t>(row0) + col;
+          right_gaps[static_cast<std::size_t>(n_right)] = gap_next[static_cast<std::size_t>(kk)];
+          ++n_right;
+        }
+      } else {
+        for (int kk = prev[static_cast<std::size_t>(k)]; kk >= 0 && kk != k && n_left < window;
+             kk = prev[static_cast<std::size_t>(kk)]) {
+          const int col = column[static_cast<std::size_t>(kk)];
+          if (wrap(c - col, cols) > span_cols) break;
+          left[static_cast<std::size_t>(n_left)] = static_cast<int32_t>(row0) + col;
+          // Gap between this left neighbour and the next one further left.
+          left_gaps[static_cast<std::size_t>(n_left)] = gap_prev[static_cast<std::size_t>(kk)];
+          ++n_left;
+        }
+        for (int kk = next[static_cast<std::size_t>(k)]; kk >= 0 && kk != k && n_right < window;
+             kk = next[static_cast<std::size_t>(kk)]) {
+          const int col = column[static_cast<std::size_t>(kk)];
+          if (wrap(col - c, cols) > span_cols) break;
+          right[static_cast<std::size_t>(n_right)] = static_cast<int32_t>(row0) + col;
+          right_gaps[static_cast<std::size_t>(n_right)] = gap_next[static_cast<std::size_t>(kk)];
+          ++n_right;
+        }
       }
       // s_d first: it is cheap, and a pixel that fails it needs no angles.
       const float s_d = side_deviation(left_gaps.data(), n_left, right_gaps.data(), n_right);
-      if (!(s_d < s_dth[static_cast<std::size_t>(r)])) continue;
-      const float s_a = angle_smoothness(points, i, left.data(), n_left, right.data(), n_right);
-      if (s_a < params.angle_threshold_rad) {
-        candidate[i] = 1;
-        ++count;
-      }
+      const int pairs = std::min(n_left, n_right);
+      // pairs == 0: s_a = +inf
+      if (s_d < s_d_limit && pairs > 0) angles.push(i, left.data(), right.data(), pairs);
+      ++k;
     }
   }
-  return count;
+  return angles.flush();
 }
 
 }  // namespace drivable::pipeline

@@ -1,0 +1,45 @@
+// The angle term of Eq. 9 (double-projection paper, Section 4) for several range-map pixels at once: per pixel, the
+// sum of the angles between p -> L_n and p -> R_n over its pairs n, nearest first. Lane-parallel over pixels so that
+// every lane does exactly the operations (and the summation order) of the one-pixel path in road_candidates.cc:
+// the results are bit-identical whichever instruction set runs them.
+#pragma once
+
+#include <array>
+
+#include "pipeline/stages/road_candidates.h"
+
+namespace drivable::pipeline {
+
+inline constexpr int kAngleLanes = 8;  // pixels per batch (one AVX2 register, two SSE2 registers)
+
+// Vectors p -> L_n (a) and p -> R_n (b), metres, indexed [pair][lane]. Pairs and lanes a pixel does not use must
+// hold zero vectors: they give an angle of exactly 0 and leave the sums unchanged.
+struct AngleBatch {
+  using Plane = std::array<std::array<float, kAngleLanes>, kMaxSmoothnessNeighbours>;
+  alignas(32) Plane ax, ay, az, bx, by, bz;
+};
+
+using AngleSums = std::array<float, kAngleLanes>;
+
+// Gaps between consecutive neighbours of each side, metres, indexed [gap][lane].
+struct GapBatch {
+  alignas(32) AngleBatch::Plane left, right;
+};
+
+// Per lane: s_d of Eq. 9 when both sides have `gaps` gaps (>= 2): the square root of the smaller population
+// variance, each computed as in the one-pixel path (sum in order, mean, sum of squared deviations in order).
+void side_deviations(const GapBatch& batch, int gaps, AngleSums& s_d) noexcept;
+
+// Per lane: sum over n < pairs (clamped to [0, kMaxSmoothnessNeighbours]) of acos(a_n . b_n / (|a_n| |b_n|)), the
+// cosine of a zero vector taken as 1; acos is the Abramowitz & Stegun 4.4.45 approximation (error < 1e-4 rad).
+// Picks the AVX2 kernel when the processor has it, else SSE2 (x86-64 baseline), else portable scalar code.
+void angle_sums(const AngleBatch& batch, int pairs, AngleSums& sums) noexcept;
+
+// The kernels behind angle_sums, for tests that check they agree bit for bit. angle_sums_avx2 must only be called
+// when avx2_available() is true.
+void angle_sums_scalar(const AngleBatch& batch, int pairs, AngleSums& sums) noexcept;
+void angle_sums_sse2(const AngleBatch& batch, int pairs, AngleSums& sums) noexcept;  // scalar where no SSE2
+void angle_sums_avx2(const AngleBatch& batch, int pairs, AngleSums& sums) noexcept;  // SSE2 where not x86
+[[nodiscard]] bool avx2_available() noexcept;
+
+}  // namespace drivable::pipeline

@@ -1,0 +1,138 @@
+// road_candidates (Eqs. 8-9) against a per-pixel reference written from the header's contract: the neighbours are
+// searched column by column here, and s_d / s_a come from beam_smoothness. The scenes mix full ground rows (the
+// eight-pixel runs of road_candidates.cc), holes, obstacle labels and strides 1-3, so both of its paths are compared
+// with the reference on every pixel.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <random>
+#include <span>
+#include <vector>
+
+#include "pipeline/stages/road_candidates.h"
+
+namespace drivable::pipeline {
+namespace {
+
+struct Image {
+  int rows = 0, cols = 0;
+  std::vector<float> x, y, z, r;
+  std::vector<uint8_t> label;
+  [[nodiscard]] PointsView view() const { return PointsView{x, y, z, r}; }
+};
+
+constexpr auto kGround = static_cast<uint8_t>(PointLabel::kGround);
+constexpr auto kObstacle = static_cast<uint8_t>(PointLabel::kObstacle);
+constexpr auto kNone = static_cast<uint8_t>(PointLabel::kNone);
+
+// Rings of flat, slightly noisy ground (2 cm), with a raised block and random labels; rows listed in `full` are
+// all ground.
+Image make_image(int rows, int cols, unsigned seed, const std::vector<int>& full) {
+  Image im;
+  im.rows = rows;
+  im.cols = cols;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> noise(-0.01f, 0.01f), u(0.0f, 1.0f);
+  for (int row = 0; row < rows; ++row) {
+    const float radius = 4.0f + 0.7f * static_cast<float>(row);
+    const bool all_ground = std::find(full.begin(), full.end(), row) != full.end();
+    for (int c = 0; c < cols; ++c) {
+      const float a = 2.0f * std::numbers::pi_v<float> * static_cast<float>(c) / static_cast<float>(cols);
+      const bool block = c >= cols / 3 && c < cols / 3 + 9;
+      const float rr = radius + noise(rng) + (block ? -0.3f : 0.0f);
+      im.x.push_back(rr * std::cos(a));
+      im.y.push_back(rr * std::sin(a));
+      im.z.push_back(noise(rng) + (block ? 0.25f : 0.0f));
+      im.r.push_back(rr);
+      const float p = u(rng);
+      im.label.push_back(all_ground ? kGround : (p < 0.85f ? kGround : (p < 0.93f ? kObstacle : kNone)));
+    }
+  }
+  return im;
+}
+
+// The contract of road_candidates, pixel by pixel.
+std::vector<uint8_t> reference(const Image& im, std::span<const float> s_dth, std::span<const int32_t> stride,
+                               const SmoothnessParams& params) {
+  const int rows = im.rows, cols = im.cols;
+  const float max_slope = std::tan(params.max_slope_deg * (std::numbers::pi_v<float> / 180.0f));
+  const auto at = [&](int row, int c) { return static_cast<std::size_t>(row * cols + ((c % cols) + cols) % cols); };
+  const auto steep = [&](std::size_t a, std::size_t b) {
+    const float dx = im.x[a] - im.x[b], dy = im.y[a] - im.y[b];
+    return std::fabs(im.z[a] - im.z[b]) > max_slope * std::sqrt(dx * dx + dy * dy) + params.slope_tolerance_m;
+  };
+  std::vector<uint8_t> out(im.label.size(), 0);
+  for (int row = 0; row < rows; ++row) {
+    const int step = stride[static_cast<std::size_t>(row)];
+    const int span = params.neighbours * step;
+    for (int c = 0; c < cols; ++c) {
+      const std::size_t i = at(row, c);
+      if (im.label[i] != kGround) continue;
+      const uint8_t up = row + 1 < rows ? im.label[at(row + 1, c)] : kNone;
+      const uint8_t down = row > 0 ? im.label[at(row - 1, c)] : kNone;
+      if (up == kObstacle || down == kObstacle || im.label[at(row, c - 1)] == kObstacle ||
+          im.label[at(row, c + 1)] == kObstacle) {
+        continue;
+      }
+      if ((up == kGround && steep(i, at(row + 1, c))) || (down == kGround && steep(i, at(row - 1, c)))) continue;
+      // Each neighbour is the nearest ground point at least `step` columns beyond the previous one (the pixel
+      // first), within `span` columns of the pixel, at most params.neighbours per side.
+      std::vector<int32_t> left, right;
+      for (int dir : {-1, 1}) {
+        auto& side = dir < 0 ? left : right;
+        int last = 0;
+        for (int d = 1; d <= span && static_cast<int>(side.size()) < params.neighbours; ++d) {
+          if (d - last < step || im.label[at(row, c + dir * d)] != kGround) continue;
+          side.push_back(static_cast<int32_t>(at(row, c + dir * d)));
+          last = d;
+        }
+      }
+      const Smoothness s = beam_smoothness(im.view(), static_cast<int32_t>(i), left, right);
+      if (s.s_d < s_dth[static_cast<std::size_t>(row)] && s.s_a < params.angle_threshold_rad) out[i] = 1;
+    }
+  }
+  return out;
+}
+
+void expect_same_as_reference(const Image& im, const std::vector<float>& s_dth, const std::vector<int32_t>& stride,
+                              const SmoothnessParams& params) {
+  std::vector<int32_t> index(3 * static_cast<std::size_t>(im.cols));
+  std::vector<float> gaps(2 * static_cast<std::size_t>(im.cols));
+  std::vector<uint8_t> cand(im.label.size(), 7);
+  const int count = road_candidates(im.view(), im.label, im.rows, im.cols, s_dth, stride, params, index, gaps, cand);
+  const std::vector<uint8_t> expected = reference(im, s_dth, stride, params);
+  int expected_count = 0;
+  for (std::size_t i = 0; i < cand.size(); ++i) {
+    EXPECT_EQ(cand[i], expected[i]) << "row " << i / static_cast<std::size_t>(im.cols) << " col "
+                                    << i % static_cast<std::size_t>(im.cols);
+    expected_count += expected[i];
+  }
+  EXPECT_EQ(count, expected_count);
+  // Neither all nor none: the thresholds cut through the scene, so the comparison means something.
+  EXPECT_GT(expected_count, static_cast<int>(cand.size()) / 10);
+  EXPECT_LT(expected_count, static_cast<int>(cand.size()) * 9 / 10);
+}
+
+TEST(RoadCandidatesFastPaths, SameAsThePerPixelContractWithStrideOne) {
+  const Image im = make_image(6, 200, 1, {1, 2, 4});
+  const std::vector<float> s_dth(6, 0.006f);  // near the spread of the noisy gaps: some pass, some fail
+  const std::vector<int32_t> stride(6, 1);
+  expect_same_as_reference(im, s_dth, stride, SmoothnessParams{});
+}
+
+TEST(RoadCandidatesFastPaths, SameAsThePerPixelContractWithStridesAndOtherWindows) {
+  const Image im = make_image(6, 240, 2, {0, 2, 3, 5});
+  const std::vector<float> s_dth{0.012f, 0.010f, 0.015f, 0.012f, 0.02f, 0.015f};
+  const std::vector<int32_t> stride{2, 3, 1, 2, 3, 1};
+  SmoothnessParams params;
+  expect_same_as_reference(im, s_dth, stride, params);
+  params.neighbours = 4;
+  params.angle_threshold_rad = 0.3f;
+  expect_same_as_reference(im, s_dth, stride, params);
+}
+
+}  // namespace
+}  // namespace drivable::pipeline
