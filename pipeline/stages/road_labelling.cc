@@ -98,16 +98,15 @@ int keep_large_components(std::span<const uint8_t> candidate, const PointsView& 
   constexpr int32_t kAnchored = 1 << 30, kAhead = 1 << 29, kCount = kAhead - 1;
   std::fill(size.begin(), size.end(), 0);
   const float r2 = anchor.radius_m * anchor.radius_m;
-  const float tan_heading = std::tan(anchor.heading_half_angle_deg * kDegToRad);
   for (std::size_t i = 0; i < n; ++i) {
     if (!candidate[i]) continue;
     int32_t& s = size[static_cast<std::size_t>(find_root(parent, static_cast<int32_t>(i)))];
     ++s;
-    const float x = points.x[i], y = points.y[i];
-    if (std::fabs(z[i]) <= anchor.band_m && x * x + y * y <= r2) {
-      s |= kAnchored;
-      if (std::fabs(y) <= tan_heading * std::fabs(x)) s |= kAhead;
-    }
+    const float x = points.x[i], y = points.y[i], ax = std::fabs(x);
+    if (x * x + y * y > r2) continue;
+    if (std::fabs(z[i]) <= anchor.band_m) s |= kAnchored;
+    if (std::fabs(y) <= anchor.corridor_half_width_m && std::fabs(z[i]) <= anchor.band_m + anchor.corridor_grade * ax)
+      s |= kAhead;
   }
   // The strongest anchor any large component has decides which components are kept.
   int32_t required = 0;

@@ -37,15 +37,18 @@ void neighbour_strides(std::span<const float> row_elevation_deg, int cols, float
 [[nodiscard]] float blind_radius(float lowest_elevation_deg, float height_m, float margin_m,
                                  float max_distance_m) noexcept;
 
-// Extension (docs/perception.md): a road component must reach the ground the vehicle stands on, i.e. contain a point
-// within `radius_m` of the vehicle origin whose height is within `band_m` of z = 0; of those, the ones with such a
-// point ahead of or behind the vehicle (within `heading_half_angle_deg` of the x axis) win: the road the vehicle
-// stands on runs along its heading, while flat ground beside it (beyond a sidewalk hidden in the blind circle) is
-// only met sideways. When no large component is anchored, every large component is kept (paper behaviour).
+// Extension (docs/perception.md): a road component must reach the ground the vehicle stands on. Strongest anchor:
+// a point in the corridor ahead of or behind the vehicle (|y| <= corridor_half_width_m, within radius_m) whose
+// height stays within band_m + corridor_grade * |x| of z = 0 (the road the vehicle stands on runs along its
+// heading, and the body pitches over rough ground and grade changes); flat ground beside the road, beyond a sidewalk
+// hidden in the blind circle, is only met sideways. Weaker anchor: any point within radius_m at |z| <= band_m.
+// The strongest anchor any large component has selects the components kept; with none, every large component is
+// kept (paper behaviour).
 struct ComponentAnchor {
   float radius_m = 10.0f;
   float band_m = 0.06f;
-  float heading_half_angle_deg = 20.0f;
+  float corridor_half_width_m = 1.5f;
+  float corridor_grade = 0.15f;
 };
 
 // 4-connected components of the candidates on the range map (columns wrap; neighbours whose z differ by more than
