@@ -17,6 +17,8 @@ namespace drivable::pipeline {
 namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
+// Eq. 8 neighbours farther than this from the point (metres) do not take part (docs/perception.md).
+constexpr float kEq8ReachM = 1.0f;
 constexpr float kPi = std::numbers::pi_v<float>;
 constexpr float kDegToRad = kPi / 180.0f;
 
@@ -38,6 +40,11 @@ constexpr float kDegToRad = kPi / 180.0f;
   const float root = one_minus > 0.0f ? one_minus * inv_sqrt(one_minus) : 0.0f;
   const float r = root * (1.5707288f + a * (-0.2121144f + a * (0.0742610f - 0.0187293f * a)));
   return x < 0.0f ? kPi - r : r;
+}
+
+float squared_distance(const PointsView& p, std::size_t a, std::size_t b) noexcept {
+  const float dx = p.x[a] - p.x[b], dy = p.y[a] - p.y[b], dz = p.z[a] - p.z[b];
+  return dx * dx + dy * dy + dz * dz;
 }
 
 float distance(const PointsView& p, std::size_t a, std::size_t b) noexcept {
@@ -233,7 +240,16 @@ int road_candidates(const PointsView& points, std::span<const uint8_t> point_lab
       const uint8_t down = r > 0 ? point_label[i - ucols] : uint8_t{0};
       const uint8_t left_label = point_label[row0 + static_cast<std::size_t>(wrap(c - 1, cols))];
       const uint8_t right_label = point_label[row0 + static_cast<std::size_t>(wrap(c + 1, cols))];
-      if (blocks_road(up) || blocks_road(down) || blocks_road(left_label) || blocks_road(right_label)) continue;
+      // A neighbour farther than kEq8ReachM is not near enough to say anything about this point (a sparse sensor's
+      // next beam up can land metres away, on a wall).
+      const auto blocks = [&](uint8_t label, std::size_t j) noexcept {
+        return blocks_road(label) && squared_distance(points, i, j) <= kEq8ReachM * kEq8ReachM;
+      };
+      if ((r + 1 < rows && blocks(up, i + ucols)) || (r > 0 && blocks(down, i - ucols)) ||
+          blocks(left_label, row0 + static_cast<std::size_t>(wrap(c - 1, cols))) ||
+          blocks(right_label, row0 + static_cast<std::size_t>(wrap(c + 1, cols)))) {
+        continue;
+      }
       if ((is_ground(up) && too_steep(points, i, i + ucols, max_slope, params.slope_tolerance_m)) ||
           (is_ground(down) && too_steep(points, i, i - ucols, max_slope, params.slope_tolerance_m))) {
         continue;
