@@ -18,7 +18,7 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 // Eq. 8 neighbours farther than this from the point (metres) do not take part (docs/perception.md).
-constexpr float kEq8ReachM = 1.0f;
+constexpr float kEq8ReachM = 0.3f;
 constexpr float kPi = std::numbers::pi_v<float>;
 constexpr float kDegToRad = kPi / 180.0f;
 

@@ -1,6 +1,7 @@
 // Road labelling (Eqs. 8-9, components, road area) on synthetic beams with hand-computed results.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <utility>
@@ -102,11 +103,34 @@ TEST(RoadLabelling, CandidatesOnFlatRingsAndNotAtAStep) {
   EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 100)], 0);
   EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 139)], 0);
   EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 120)], 0);
-  // An obstacle neighbour (Eq. 8) removes a pixel: label the pixel below (row 0, column 20) an obstacle.
-  label[20] = static_cast<uint8_t>(PointLabel::kObstacle);
+  // An obstacle neighbour (Eq. 8) removes a pixel: label the pixel to the left (row 1, column 20; 0.15 m away) an
+  // obstacle; column 21 then has it as its left neighbour, column 19 as its right one.
+  label[static_cast<std::size_t>(kCols + 20)] = static_cast<uint8_t>(PointLabel::kObstacle);
   road_candidates(c.view(), label, 3, kCols, s_dth, stride, SmoothnessParams{}, index, gaps, cand);
-  EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 20)], 0);
-  EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 21)], 1);
+  EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 21)], 0);
+  EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 19)], 0);
+  EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 30)], 1);
+}
+
+TEST(RoadLabelling, AFarRangeMapNeighbourDoesNotTakePartInEquation8) {
+  // The beam below (5 m) is 1 m away from the middle beam (6 m): an obstacle point there is not near the pixel
+  // (docs/perception.md, choice 7a) and does not remove it; the same obstacle 0.2 m away (a beam at 5.8 m) does.
+  constexpr int kCols = 256;
+  for (const float below : {5.0f, 5.8f}) {
+    Cloud c;
+    ring(c, below, kCols);
+    ring(c, 6.0f, kCols);
+    ring(c, 7.0f, kCols);
+    std::vector<uint8_t> label(c.x.size(), static_cast<uint8_t>(PointLabel::kGround));
+    label[20] = static_cast<uint8_t>(PointLabel::kObstacle);
+    std::vector<float> s_dth(3, 0.05f);
+    std::vector<int32_t> index(3 * kCols), stride(3, 1);
+    std::vector<float> gaps(2 * kCols);
+    std::vector<uint8_t> cand(c.x.size());
+    road_candidates(c.view(), label, 3, kCols, s_dth, stride, SmoothnessParams{}, index, gaps, cand);
+    EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 20)], below < 5.5f ? 1 : 0) << "beam below at " << below;
+    EXPECT_EQ(cand[static_cast<std::size_t>(kCols + 40)], 1);
+  }
 }
 
 TEST(RoadLabelling, NeighbourStrideKeepsNeighboursApartOnDenseNearBeams) {
@@ -168,14 +192,14 @@ TEST(RoadLabelling, DenseNoisyNearBeamIsRoadWithTheStride) {
 
 TEST(RoadLabelling, LargeComponentsAnchoredAtTheVehicleAreRoad) {
   // 2 rows x 10 columns. Component A = columns 0-2 and 8-9 of row 0 (joined across the wrap), 5 pixels, z = 0,
-  // near the vehicle. Component B = columns 4-6 of both rows, 6 pixels, z = 0.3 (a raised area).
-  // Component C = column 4..6 of row 1 would join B; instead row 1 columns 8-9 sit at z = 0.3 above A's z = 0:
+  // near the vehicle. Component B = columns 4-6 of both rows, 6 pixels, z = 0.4 (a raised area, above the corridor
+  // allowance of 0.06 + 0.15 x 1.6 m). Row 1 columns 8-9 sit at z = 0.4 above A's z = 0:
   // the link step (0.1 m) keeps them apart, so they form a third component of 2 pixels.
   Cloud c;
   for (int r = 0; r < 2; ++r) {
     for (int k = 0; k < 10; ++k) {
       const bool raised = (k >= 4 && k <= 6) || (r == 1 && k >= 8);
-      c.add(1.0f + 0.1f * static_cast<float>(k), 0.0f, raised ? 0.3f : 0.0f);
+      c.add(1.0f + 0.1f * static_cast<float>(k), 0.0f, raised ? 0.4f : 0.0f);
     }
   }
   std::vector<uint8_t> cand{1, 1, 1, 0, 1, 1, 1, 0, 1, 1,  //
@@ -191,6 +215,49 @@ TEST(RoadLabelling, LargeComponentsAnchoredAtTheVehicleAreRoad) {
   EXPECT_EQ(road[4], 1);
   EXPECT_EQ(road[14], 1);
   EXPECT_EQ(road[0], 0);
+}
+
+TEST(RoadLabelling, TheRoadAheadWinsOverFlatGroundBeside) {
+  // Two flat components at z = 0, both within the anchor radius: A ahead of the vehicle (x 5-6 m, y 0), B beside
+  // it (x 0-1 m, y 6 m: ground beyond a sidewalk that the blind circle hides). Only A is road; without A, B is.
+  Cloud c;
+  for (int k = 0; k < 10; ++k) c.add(5.0f + 0.1f * static_cast<float>(k), 0.0f, 0.0f);
+  for (int k = 0; k < 10; ++k) c.add(0.1f * static_cast<float>(k), 6.0f, 0.0f);
+  // A in columns 0-4 of row 0, B in columns 5-9 of row 1: no range-map link between them.
+  std::vector<uint8_t> cand{1, 1, 1, 1, 1, 0, 0, 0, 0, 0,  //
+                            0, 0, 0, 0, 0, 1, 1, 1, 1, 1};
+  std::vector<int32_t> parent(20), size(20);
+  std::vector<uint8_t> road(20);
+  ComponentAnchor anchor;
+  anchor.radius_m = 10.0f;
+  EXPECT_EQ(keep_large_components(cand, c.view(), 0.1f, 2, 10, 5, anchor, parent, size, road), 5);
+  EXPECT_EQ(road[0], 1);
+  EXPECT_EQ(road[15], 0);
+  std::fill(cand.begin(), cand.begin() + 5, uint8_t{0});
+  EXPECT_EQ(keep_large_components(cand, c.view(), 0.1f, 2, 10, 5, anchor, parent, size, road), 5);
+  EXPECT_EQ(road[15], 1);
+}
+
+TEST(RoadLabelling, TheCorridorAnchorAllowsForTheBodyPitch) {
+  // The body pitches 4.6 degrees over rough ground: the road 6 m ahead sits 0.48 m above z = 0, outside the 0.06 m
+  // band, but inside band + 0.15 x 6 m = 0.96 m of the corridor ahead; the same ground beside the vehicle (y 6 m)
+  // is outside every anchor, and a component 1.2 m up ahead (beyond the corridor's allowance) is too.
+  Cloud c;
+  for (int k = 0; k < 10; ++k) c.add(6.0f + 0.01f * static_cast<float>(k), 0.0f, 0.48f);
+  for (int k = 0; k < 10; ++k) c.add(0.01f * static_cast<float>(k), 6.0f, 0.48f);
+  for (int k = 0; k < 10; ++k) c.add(6.0f + 0.01f * static_cast<float>(k), 0.5f, 1.2f);
+  // One component per row, in columns that do not touch the next row's: rows 0 and 2 in columns 0-4, row 1 in 5-9.
+  std::vector<uint8_t> cand{1, 1, 1, 1, 1, 0, 0, 0, 0, 0,  //
+                            0, 0, 0, 0, 0, 1, 1, 1, 1, 1,  //
+                            1, 1, 1, 1, 1, 0, 0, 0, 0, 0};
+  std::vector<int32_t> parent(30), size(30);
+  std::vector<uint8_t> road(30);
+  ComponentAnchor anchor;
+  anchor.radius_m = 10.0f;
+  EXPECT_EQ(keep_large_components(cand, c.view(), 0.1f, 3, 10, 5, anchor, parent, size, road), 5);
+  EXPECT_EQ(road[0], 1);
+  EXPECT_EQ(road[15], 0);
+  EXPECT_EQ(road[20], 0);
 }
 
 TEST(RoadLabelling, RoadAreaFollowsEachColumnUntilTheFirstNonRoadReturn) {
