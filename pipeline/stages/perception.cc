@@ -158,6 +158,8 @@ GroundStage::GroundStage(const config::Config& config) : grid_(GridShape::from(c
   reconfigure(config.perception);
   low_count_.assign(grid_.cells(), 0);
   g_a_.assign(grid_.cells(), 0.0f);
+  floor_.assign(grid_.cells(), 0.0f);
+  floor_stamp_.assign(grid_.cells(), 0u);
   g_b_.assign(grid_.cells(), 0.0f);
 }
 
@@ -176,8 +178,11 @@ void GroundStage::process(Frame& frame) noexcept {
   init_reference(points, pixel_cell, b.cell_state, b.cell_min_z, params_, low_count_, g_a_);
   dilate_unknown(g_a_, grid_.rows, grid_.cols, b.ground_g, g_b_);  // ground_g serves as scratch here
   extremum_filter(g_b_, grid_.rows, grid_.cols, params_.offset_near, params_.offset_far, b.ground_g);
-  label_points(points, pixel_cell, b.ground_g, params_, head(b.point_label, pixels_of(frame)), b.cell_ground_points,
-               b.cell_obstacle_points);
+  const auto labels = head(b.point_label, pixels_of(frame));
+  label_points(points, pixel_cell, b.ground_g, params_, labels, b.cell_ground_points, b.cell_obstacle_points);
+  reject_raised_ground(points, pixel_cell, b.ground_g, grid_.rows, grid_.cols, params_, refine_, labels,
+                       b.cell_ground_points, b.cell_obstacle_points, floor_, floor_stamp_, ++scan_);
+  label_beyond_map(points, pixel_cell, b.image_rows, b.image_cols, params_, refine_, labels);
   mark_steps(b.ground_g, grid_.rows, grid_.cols, params_, b.step_cell);
   const std::size_t n = grid_.cells();
   for (std::size_t c = 0; c < n; ++c) {
@@ -232,11 +237,16 @@ void RoadStage::process(Frame& frame) noexcept {
   // The gaps of Eq. 9 are then stride columns wide.
   for (std::size_t r = 0; r < s_dth_.size(); ++r) s_dth_[r] *= static_cast<float>(stride_[r]);
   const PointsView points = perception_points(frame);
-  // Ground points on a step (kerb) cell are not road and block their neighbours like obstacle points (Eq. 8).
+  // Ground points on a step (kerb) cell are not road and block their neighbours like obstacle points (Eq. 8); points
+  // outside the map (labelled from their column by the ground stage) take no part.
   const std::size_t pixels = pixels_of(frame);
   for (std::size_t i = 0; i < pixels; ++i) {
     const int32_t cell = b.pixel_cell[i];
-    road_labels_[i] = (cell >= 0 && b.step_cell[static_cast<std::size_t>(cell)] &&
+    if (cell < 0) {
+      road_labels_[i] = static_cast<uint8_t>(PointLabel::kNone);
+      continue;
+    }
+    road_labels_[i] = (b.step_cell[static_cast<std::size_t>(cell)] &&
                        b.point_label[i] == static_cast<uint8_t>(PointLabel::kGround))
                           ? static_cast<uint8_t>(PointLabel::kObstacle)
                           : b.point_label[i];

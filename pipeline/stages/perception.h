@@ -14,6 +14,7 @@
 #include "config/config.h"
 #include "drivers/common/scan_assembler.h"
 #include "pipeline/stages/fusion.h"
+#include "pipeline/stages/ground_refine.h"
 #include "pipeline/stages/ground_model.h"
 #include "pipeline/stages/mount_estimator.h"
 #include "pipeline/stages/polar.h"
@@ -73,6 +74,10 @@ class GroundStage final : public Stage {
   GroundModelParams params_;
   std::vector<uint16_t> low_count_;
   std::vector<float> g_a_, g_b_;
+  GroundRefineParams refine_;
+  std::vector<float> floor_;
+  std::vector<uint32_t> floor_stamp_;
+  uint32_t scan_ = 0;
 };
 
 // Road labelling (Eqs. 8-9, components) and the road area M2 with the blind circle.

@@ -1,0 +1,94 @@
+#include "pipeline/stages/ground_refine.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace drivable::pipeline {
+namespace {
+
+constexpr auto kGround = static_cast<uint8_t>(PointLabel::kGround);
+constexpr auto kObstacle = static_cast<uint8_t>(PointLabel::kObstacle);
+
+// Lowest positive G in the (2 radius + 1)^2 window around (r, c), or +inf when there is none.
+float window_floor(std::span<const float> g, int rows, int cols, int r, int c, int radius) noexcept {
+  float lo = std::numeric_limits<float>::infinity();
+  const int r0 = std::max(0, r - radius), r1 = std::min(rows - 1, r + radius);
+  const int c0 = std::max(0, c - radius), c1 = std::min(cols - 1, c + radius);
+  for (int rr = r0; rr <= r1; ++rr) {
+    const float* row = g.data() + static_cast<std::size_t>(rr) * static_cast<std::size_t>(cols);
+    for (int cc = c0; cc <= c1; ++cc) {
+      const float v = row[cc];
+      if (v > 0.0f) lo = std::min(lo, v);
+    }
+  }
+  return lo;
+}
+
+}  // namespace
+
+int reject_raised_ground(const PointsView& points, std::span<const int32_t> pixel_cell, std::span<const float> g,
+                         int rows, int cols, const GroundModelParams& model, const GroundRefineParams& params,
+                         std::span<uint8_t> point_label, std::span<uint16_t> cell_ground_points,
+                         std::span<uint16_t> cell_obstacle_points, std::span<float> floor, std::span<uint32_t> stamp,
+                         uint32_t scan) noexcept {
+  if (scan == 0) std::fill(stamp.begin(), stamp.end(), 0u);  // 0 never marks a valid entry
+  const float max_rise_g = params.max_rise_m * 255.0f / model.height_limit_m;
+  int relabelled = 0;
+  const std::size_t n = pixel_cell.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (point_label[i] != kGround) continue;
+    const auto cell = static_cast<std::size_t>(pixel_cell[i]);  // ground points always have a cell
+    if (stamp[cell] != scan) {
+      const int r = static_cast<int>(cell / static_cast<std::size_t>(cols));
+      const int c = static_cast<int>(cell % static_cast<std::size_t>(cols));
+      floor[cell] = window_floor(g, rows, cols, r, c, params.floor_radius_cells);
+      stamp[cell] = scan;
+    }
+    if (g_from_height(points.z[i], model.height_limit_m) - floor[cell] <= max_rise_g) continue;
+    point_label[i] = kObstacle;
+    if (cell_ground_points[cell] > 0) --cell_ground_points[cell];
+    if (cell_obstacle_points[cell] != std::numeric_limits<uint16_t>::max()) ++cell_obstacle_points[cell];
+    ++relabelled;
+  }
+  return relabelled;
+}
+
+int label_beyond_map(const PointsView& points, std::span<const int32_t> pixel_cell, int rows, int cols,
+                     const GroundModelParams& model, const GroundRefineParams& params,
+                     std::span<uint8_t> point_label) noexcept {
+  int ground = 0;
+  const auto ucols = static_cast<std::size_t>(cols);
+  for (int c = 0; c < cols; ++c) {
+    // The last two ground points met going up the column: horizontal distance and height.
+    float d1 = 0.0f, z1 = 0.0f, d2 = 0.0f, z2 = 0.0f;
+    int seen = 0;
+    for (int r = 0; r < rows; ++r) {
+      const std::size_t i = static_cast<std::size_t>(r) * ucols + static_cast<std::size_t>(c);
+      if (!(points.range_m[i] > 0.0f)) continue;
+      const float d = std::hypot(points.x[i], points.y[i]), z = points.z[i];
+      if (pixel_cell[i] >= 0) {
+        if (point_label[i] == kGround && d > d2) {
+          d1 = d2, z1 = z2, d2 = d, z2 = z;
+          ++seen;
+        }
+        continue;
+      }
+      bool is_ground = false;
+      if (seen >= 2 && d > d2 && d2 > d1) {
+        const float slope = std::clamp((z2 - z1) / (d2 - d1), -params.max_beyond_slope, params.max_beyond_slope);
+        const float run = d - d2;
+        is_ground = std::fabs(z - (z2 + slope * run)) <= model.point_ground_m + params.beyond_grade * run;
+      }
+      point_label[i] = is_ground ? kGround : kObstacle;
+      if (is_ground) {
+        ++ground;
+        d1 = d2, z1 = z2, d2 = d, z2 = z;
+        ++seen;
+      }
+    }
+  }
+  return ground;
+}
+
+}  // namespace drivable::pipeline

@@ -1,0 +1,45 @@
+// Refinements of the Eq. 4 point labels (extensions, docs/perception.md): points that stand well above the lowest
+// ground model around them are obstacles (the foot of a wall or a car body seen by a single sparse beam, which the
+// Max-Min map takes for a flat ground cell), and points outside the elevation map get a label from the ground
+// points below them in the same range-map column.
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include "pipeline/stages/elevation_map.h"
+#include "pipeline/stages/ground_model.h"
+
+namespace drivable::pipeline {
+
+struct GroundRefineParams {
+  // A ground point more than this above the lowest model height within `floor_radius_cells` of its cell is an
+  // obstacle, metres (above a kerb, 0.15 m, and short vegetation; below a car's sill or a wall seen 0.3 m up).
+  float max_rise_m = 0.25f;
+  int floor_radius_cells = 2;
+  // Beyond the map: a point continues the column's ground when its height stays within point_ground_m of the line
+  // through the last two ground points below it, plus this much per metre of horizontal distance from the last one.
+  float beyond_grade = 0.02f;
+  float max_beyond_slope = 0.15f;  // the line's slope is clamped to this (rise over run)
+};
+
+// Relabels the ground points (PointLabel::kGround) that stand more than params.max_rise_m above the lowest positive
+// G within params.floor_radius_cells of their cell as obstacles and moves them from cell_ground_points to
+// cell_obstacle_points. `floor` (one float per cell) and `stamp` (one entry per cell) are scratch kept between calls;
+// `scan` must differ from the value of the previous call (wrap-around is handled). Returns the points relabelled.
+int reject_raised_ground(const PointsView& points, std::span<const int32_t> pixel_cell, std::span<const float> g,
+                         int rows, int cols, const GroundModelParams& model, const GroundRefineParams& params,
+                         std::span<uint8_t> point_label, std::span<uint16_t> cell_ground_points,
+                         std::span<uint16_t> cell_obstacle_points, std::span<float> floor, std::span<uint32_t> stamp,
+                         uint32_t scan) noexcept;
+
+// Points with a return but outside the elevation map (pixel_cell < 0, range > 0) get ground or obstacle: walking each
+// range-map column from the lowest beam up (rows by ascending elevation), such a point is ground when it lies within
+// model.point_ground_m + params.beyond_grade * run of the line through the last two ground points below it (run =
+// horizontal distance from the last one; slope clamped to params.max_beyond_slope); otherwise obstacle. With fewer
+// than two ground points below it is an obstacle. Returns the points labelled ground.
+int label_beyond_map(const PointsView& points, std::span<const int32_t> pixel_cell, int rows, int cols,
+                     const GroundModelParams& model, const GroundRefineParams& params,
+                     std::span<uint8_t> point_label) noexcept;
+
+}  // namespace drivable::pipeline
