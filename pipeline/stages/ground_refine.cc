@@ -54,6 +54,25 @@ int reject_raised_ground(const PointsView& points, std::span<const int32_t> pixe
   return relabelled;
 }
 
+int split_obstacle_cells(const PointsView& points, std::span<const int32_t> pixel_cell,
+                         std::span<const uint8_t> cell_state, std::span<const float> cell_min_z,
+                         const GroundModelParams& model, std::span<uint8_t> point_label,
+                         std::span<uint16_t> cell_ground_points, std::span<uint16_t> cell_obstacle_points) noexcept {
+  int relabelled = 0;
+  const std::size_t n = pixel_cell.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (point_label[i] != kGround) continue;
+    const auto cell = static_cast<std::size_t>(pixel_cell[i]);
+    if (cell_state[cell] != static_cast<uint8_t>(CellState::kObstacle)) continue;
+    if (points.z[i] - cell_min_z[cell] < model.low_band_m) continue;
+    point_label[i] = kObstacle;
+    if (cell_ground_points[cell] > 0) --cell_ground_points[cell];
+    if (cell_obstacle_points[cell] != std::numeric_limits<uint16_t>::max()) ++cell_obstacle_points[cell];
+    ++relabelled;
+  }
+  return relabelled;
+}
+
 int label_beyond_map(const PointsView& points, std::span<const int32_t> pixel_cell, int rows, int cols,
                      const GroundModelParams& model, const GroundRefineParams& params,
                      std::span<uint8_t> point_label) noexcept {

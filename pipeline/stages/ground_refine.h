@@ -33,6 +33,14 @@ int reject_raised_ground(const PointsView& points, std::span<const int32_t> pixe
                          std::span<uint16_t> cell_obstacle_points, std::span<float> floor, std::span<uint32_t> stamp,
                          uint32_t scan) noexcept;
 
+// In a Max-Min obstacle cell only the points within model.low_band_m (vh_th) of the cell's lowest point can be ground:
+// a ground point higher up (the foot of a wall, a car's sill within Z_th of the model) becomes an obstacle and is
+// moved between the cell counts. Returns the points relabelled.
+int split_obstacle_cells(const PointsView& points, std::span<const int32_t> pixel_cell,
+                         std::span<const uint8_t> cell_state, std::span<const float> cell_min_z,
+                         const GroundModelParams& model, std::span<uint8_t> point_label,
+                         std::span<uint16_t> cell_ground_points, std::span<uint16_t> cell_obstacle_points) noexcept;
+
 // Points with a return but outside the elevation map (pixel_cell < 0, range > 0) get ground or obstacle: walking each
 // range-map column from the lowest beam up (rows by ascending elevation), such a point is ground when it lies within
 // model.point_ground_m + params.beyond_grade * run of the line through the last two ground points below it (run =

@@ -182,6 +182,8 @@ void GroundStage::process(Frame& frame) noexcept {
   label_points(points, pixel_cell, b.ground_g, params_, labels, b.cell_ground_points, b.cell_obstacle_points);
   reject_raised_ground(points, pixel_cell, b.ground_g, grid_.rows, grid_.cols, params_, refine_, labels,
                        b.cell_ground_points, b.cell_obstacle_points, floor_, floor_stamp_, ++scan_);
+  split_obstacle_cells(points, pixel_cell, b.cell_state, b.cell_min_z, params_, labels, b.cell_ground_points,
+                       b.cell_obstacle_points);
   label_beyond_map(points, pixel_cell, b.image_rows, b.image_cols, params_, refine_, labels);
   mark_steps(b.ground_g, grid_.rows, grid_.cols, params_, b.step_cell);
   const std::size_t n = grid_.cells();

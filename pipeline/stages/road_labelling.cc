@@ -8,7 +8,6 @@
 namespace drivable::pipeline {
 namespace {
 
-constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr float kPi = std::numbers::pi_v<float>;
 constexpr float kDegToRad = kPi / 180.0f;
 // Beams that point down by less than this never meet the ground within a useful distance.

@@ -60,6 +60,28 @@ TEST(GroundRefine, APointFarAboveTheLowestModelAroundItIsAnObstacle) {
   EXPECT_EQ(label[0], kGround);
 }
 
+TEST(GroundRefine, InAnObstacleCellOnlyTheLowestPointsAreGround) {
+  // Cell 0 is a Max-Min obstacle cell (a wall foot) with its lowest point at 0.00 m; its points at 0.03 m (within
+  // vh_th = 0.05 m) stay ground, the one at 0.12 m (within Z_th of the model, so Eq. 4 said ground) does not. Cell 1
+  // is a ground cell: its point at 0.12 m is untouched.
+  Points p;
+  p.add(0.0f, 0.0f, 0.0f);
+  p.add(0.0f, 0.0f, 0.03f);
+  p.add(0.0f, 0.0f, 0.12f);
+  p.add(0.0f, 0.0f, 0.12f);
+  const std::vector<int32_t> cell{0, 0, 0, 1};
+  const std::vector<uint8_t> state{static_cast<uint8_t>(CellState::kObstacle), static_cast<uint8_t>(CellState::kGround)};
+  const std::vector<float> min_z{0.0f, 0.0f};
+  std::vector<uint8_t> label{kGround, kGround, kGround, kGround};
+  std::vector<uint16_t> ground_count{3, 1}, obstacle_count{0, 0};
+  EXPECT_EQ(split_obstacle_cells(p.view(), cell, state, min_z, GroundModelParams{}, label, ground_count,
+                                 obstacle_count),
+            1);
+  EXPECT_EQ(label, (std::vector<uint8_t>{kGround, kGround, kObstacle, kGround}));
+  EXPECT_EQ(ground_count, (std::vector<uint16_t>{2, 1}));
+  EXPECT_EQ(obstacle_count, (std::vector<uint16_t>{1, 0}));
+}
+
 TEST(GroundRefine, PointsBeyondTheMapContinueTheGroundOfTheirColumn) {
   // Two columns of 5 beams; rows 0-2 inside the map on flat ground rising 2 % (z = 0.02 d), rows 3-4 outside.
   // Column 0: the far points continue the grade (ground); column 1: row 3 is 1 m up (a wall: obstacle) and row 4 has
