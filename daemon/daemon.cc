@@ -54,8 +54,19 @@ double parse_speed(const std::string& s) {
   }
 }
 
+// The mount part of the status line: the estimate when no mounting pose is configured, a warning when the configured
+// pose disagrees with the ground.
+std::string mount_status(const pipeline::MountEstimate& m, bool configured) {
+  if (!m.valid) return configured ? "" : ", mount not estimated yet";
+  const std::string ground = fmt::format("height {:.2f} m, roll {:.1f} deg, pitch {:.1f} deg", m.height_m,
+                                         m.roll_deg, m.pitch_deg);
+  if (!configured) return ", mount estimated from the ground: " + ground;
+  if (m.disagrees) return ", CONFIGURED MOUNT DISAGREES WITH THE GROUND, which shows " + ground;
+  return "";
+}
+
 // One line for systemd's STATUS= and the periodic log: sensors seen, scans/s, drops.
-std::string status_line(const rt::RuntimeStatus& s) {
+std::string status_line(const rt::RuntimeStatus& s, bool mount_configured) {
   std::size_t seen = 0;
   uint64_t rejected = 0;
   for (const auto& sensor : s.sensors) {
@@ -66,7 +77,21 @@ std::string status_line(const rt::RuntimeStatus& s) {
                      "{} incomplete, {} bad packets, {} frames out{}",
                      seen, s.sensors.size(), s.scans_per_s, s.scans_processed, s.scans_dropped_behind,
                      s.scans_dropped_no_frame, s.scans_incomplete, rejected, s.frames_sent,
-                     s.pose_source == rt::PoseSource::kNone ? ", no pose source (vehicle assumed still)" : "");
+                     s.pose_source == rt::PoseSource::kNone ? ", no pose source (vehicle assumed still)" : "") +
+         mount_status(s.mount, mount_configured);
+}
+
+// Logs once each time the configured mounting pose starts or stops disagreeing with the ground (a knocked sensor).
+void warn_on_mount_change(const pipeline::MountEstimate& m, bool configured, bool& was_disagreeing) {
+  if (!configured || m.disagrees == was_disagreeing) return;
+  was_disagreeing = m.disagrees;
+  if (m.disagrees) {
+    spdlog::warn("the configured mounting pose disagrees with the ground for {} scans: the ground shows height {:.2f} m, "
+                 "roll {:.1f} deg, pitch {:.1f} deg; check the sensor and sensors[].mount",
+                 m.disagreeing_scans, m.height_m, m.roll_deg, m.pitch_deg);
+  } else {
+    spdlog::info("the configured mounting pose agrees with the ground again");
+  }
 }
 
 void write_text(const std::string& path, const std::string& text) {
@@ -154,7 +179,9 @@ int supervise(const CliOptions& options, config::Config& config) {
     return kExitSoftware;
   }
 
-  notifier.ready(status_line(runtime->status()));
+  const bool mount_configured = config.sensors.front().mount.has_value();
+  bool mount_disagreeing = false;
+  notifier.ready(status_line(runtime->status(), mount_configured));
   spdlog::info("drivabled {} running: {} sensor{}, output to {}:{}{}", DRIVABLE_VERSION, config.sensors.size(),
                config.sensors.size() == 1 ? "" : "s", config.output.destination, config.output.port,
                replaying ? " (replay of " + options.replay_path + ")" : "");
@@ -188,8 +215,9 @@ int supervise(const CliOptions& options, config::Config& config) {
     const uint64_t progress = runtime->progress();
     if (watchdog && progress != last_progress) notifier.watchdog();
     last_progress = progress;
+    warn_on_mount_change(runtime->status().mount, mount_configured, mount_disagreeing);
     if (Clock::now() >= next_status) {
-      const auto line = status_line(runtime->status());
+      const auto line = status_line(runtime->status(), mount_configured);
       notifier.status(line);
       spdlog::info("{}", line);
       next_status += status_period;
@@ -199,7 +227,8 @@ int supervise(const CliOptions& options, config::Config& config) {
   runtime->wait();
   const auto final_status = runtime->status();
   if (!final_status.source_error.empty()) spdlog::error("input: {}", final_status.source_error);
-  spdlog::info("{}", status_line(final_status));
+  warn_on_mount_change(final_status.mount, mount_configured, mount_disagreeing);
+  spdlog::info("{}", status_line(final_status, mount_configured));
   write_reports(*runtime, options.report_json, true);
   if (!options.output_pcap.empty()) std::printf("grid stream written to %s\n", options.output_pcap.c_str());
   if (!options.report_json.empty()) std::printf("latency report written to %s\n", options.report_json.c_str());

@@ -416,6 +416,7 @@ void Runtime::output_loop() noexcept {
       meta.pose = f.pose;
       meta.scan_complete = f.scan.complete;
       if (!f.pose.valid) invalid_poses_.fetch_add(1, std::memory_order_relaxed);
+      publish_mount(f.perception.mount);
       if (encoder_->encode(f.grid, meta) == output::EncodeStatus::kOk) {
         // Capture-time stamps (scan end time: the capture's clock in replay) keep the output pcap deterministic.
         sender_->send(*encoder_, f.scan.end_time_ns);
@@ -455,6 +456,16 @@ uint64_t Runtime::progress() const noexcept {
   return p;
 }
 
+void Runtime::publish_mount(const pipeline::MountEstimate& m) noexcept {
+  mount_height_m_.store(m.height_m, std::memory_order_relaxed);
+  mount_roll_deg_.store(m.roll_deg, std::memory_order_relaxed);
+  mount_pitch_deg_.store(m.pitch_deg, std::memory_order_relaxed);
+  mount_rms_m_.store(m.rms_m, std::memory_order_relaxed);
+  mount_disagrees_.store(m.disagrees, std::memory_order_relaxed);
+  mount_disagreeing_scans_.store(m.disagreeing_scans, std::memory_order_relaxed);
+  mount_valid_.store(m.valid, std::memory_order_relaxed);
+}
+
 RuntimeStatus Runtime::status() const {
   RuntimeStatus st;
   for (const auto& s : sensors_) {
@@ -481,6 +492,13 @@ RuntimeStatus Runtime::status() const {
   st.encode_errors = encode_errors_.load(std::memory_order_relaxed);
   st.unknown_port_packets = unknown_port_.load(std::memory_order_relaxed);
   st.invalid_poses = invalid_poses_.load(std::memory_order_relaxed);
+  st.mount.valid = mount_valid_.load(std::memory_order_relaxed);
+  st.mount.height_m = mount_height_m_.load(std::memory_order_relaxed);
+  st.mount.roll_deg = mount_roll_deg_.load(std::memory_order_relaxed);
+  st.mount.pitch_deg = mount_pitch_deg_.load(std::memory_order_relaxed);
+  st.mount.rms_m = mount_rms_m_.load(std::memory_order_relaxed);
+  st.mount.disagrees = mount_disagrees_.load(std::memory_order_relaxed);
+  st.mount.disagreeing_scans = mount_disagreeing_scans_.load(std::memory_order_relaxed);
   if (started_ && start_ns_ != 0) {
     const double s = static_cast<double>(monotonic_ns() - start_ns_) / 1e9;
     st.scans_per_s = s > 0.0 ? static_cast<double>(st.scans_processed) / s : 0.0;

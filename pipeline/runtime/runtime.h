@@ -35,6 +35,7 @@
 #include "pipeline/runtime/latency_histogram.h"
 #include "pipeline/runtime/latency_report.h"
 #include "pipeline/runtime/pose_provider.h"
+#include "pipeline/stages/perception_buffers.h"
 #include "pipeline/stages/stage.h"
 
 namespace drivable::pipeline::runtime {
@@ -102,6 +103,10 @@ struct RuntimeStatus {
   bool finished = false;              // the source ended (replay) or stop completed, every frame flushed
   std::string source_error;           // pcap read error, socket error; empty = none
   uint64_t progress = 0;
+  // The mount stage's view of the ground in the last scan sent (estimated height / roll / pitch when no mounting
+  // pose is configured; what the ground shows, and whether it disagrees, when one is). Fields are read one by one
+  // while scans go on, so they may mix two consecutive scans: a status display, not a measurement.
+  pipeline::MountEstimate mount;
 };
 
 class Runtime {
@@ -148,6 +153,7 @@ class Runtime {
 
   void perception_loop() noexcept;
   void output_loop() noexcept;
+  void publish_mount(const pipeline::MountEstimate& m) noexcept;
   void replay_loop(double speed) noexcept;
   void live_loop() noexcept;
   // Routes a capture packet by destination port to its sensor's decoder.
@@ -198,6 +204,9 @@ class Runtime {
   // Counters written by one thread each, read by status().
   std::atomic<uint64_t> processed_{0}, dropped_behind_{0}, frames_sent_{0}, datagrams_{0}, bytes_{0};
   std::atomic<uint64_t> would_block_{0}, send_errors_{0}, encode_errors_{0}, unknown_port_{0}, invalid_poses_{0};
+  std::atomic<bool> mount_valid_{false}, mount_disagrees_{false};
+  std::atomic<double> mount_height_m_{0.0}, mount_roll_deg_{0.0}, mount_pitch_deg_{0.0}, mount_rms_m_{0.0};
+  std::atomic<uint64_t> mount_disagreeing_scans_{0};
   uint64_t sequence_ = 0;  // output thread
   bool realtime_ = true;
   std::string placement_problem_;

@@ -12,6 +12,7 @@
 
 #include "test/support/notify_socket.h"
 #include "test/support/process.h"
+#include "test/support/temp_dir.h"
 #include "test/support/test_paths.h"
 
 namespace drivable::test {
@@ -20,24 +21,6 @@ namespace {
 using namespace std::chrono_literals;
 
 std::string drivabled() { return (binary_dir() / "daemon" / "drivabled").string(); }
-
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = "/tmp/drivabled-test-XXXXXX";
-    path_ = mkdtemp(pattern.data());
-  }
-  ~TempDir() { std::filesystem::remove_all(path_); }
-  std::string write(const std::string& name, const std::string& text) const {
-    const auto p = path_ / name;
-    std::ofstream(p) << text;
-    return p.string();
-  }
-  [[nodiscard]] const std::filesystem::path& path() const { return path_; }
-
- private:
-  std::filesystem::path path_;
-};
 
 // A port per test process so parallel ctest runs do not collide.
 uint16_t test_port(int offset) { return static_cast<uint16_t>(20000 + (getpid() % 20000) + offset); }
