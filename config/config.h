@@ -58,6 +58,7 @@ enum class FusionMethod : uint8_t { kBayes, kVote2, kVote3 };
 // Thresholds of the double-projection method; paper values as defaults. All of these change live on SIGHUP.
 struct PerceptionConfig {
   double obstacle_spread_m = 0.15;     // Max-Min elevation: vertical spread above which a cell is an obstacle
+  double overhead_clearance_m = 2.5;   // points this far above the cell's lowest point / the ground model are overhead
   double ground_height_limit_m = 5.0;  // H, Eq. 5 normalisation factor / ground search limit
   double low_point_band_m = 0.05;      // vh_th, Eq. 5: points within this of the cell minimum form L
   double point_ground_m = 0.15;        // Eq. 4: |M_g - z| below this is ground

@@ -169,6 +169,7 @@ void describe(V& v, G& g) {
 template <class V, Is<PerceptionConfig> P>
 void describe(V& v, P& p) {
   v.real("obstacle_spread_m", p.obstacle_spread_m, kPositive);
+  v.real("overhead_clearance_m", p.overhead_clearance_m, kPositive);
   v.real("ground_height_limit_m", p.ground_height_limit_m, kPositive);
   v.real("low_point_band_m", p.low_point_band_m, kPositive);
   v.real("point_ground_m", p.point_ground_m, kPositive);

@@ -138,17 +138,19 @@ void MountStage::process(Frame& frame) noexcept {
 
 // ------------------------------------------------------------------------------------------------------------ elevation
 
-ElevationStage::ElevationStage(const config::Config& config)
-    : obstacle_spread_m_(static_cast<float>(config.perception.obstacle_spread_m)) {}
+ElevationStage::ElevationStage(const config::Config& config) { reconfigure(config.perception); }
 
 void ElevationStage::reconfigure(const config::PerceptionConfig& perception) noexcept {
   obstacle_spread_m_ = static_cast<float>(perception.obstacle_spread_m);
+  overhead_clearance_m_ = static_cast<float>(perception.overhead_clearance_m);
 }
 
 void ElevationStage::process(Frame& frame) noexcept {
   auto& b = frame.perception;
   const CellStats stats{b.cell_min_z, b.cell_max_z, b.cell_points};
-  project_points(perception_points(frame), b.grid, head(b.pixel_cell, pixels_of(frame)), stats);
+  const PointsView points = perception_points(frame);
+  project_points(points, b.grid, head(b.pixel_cell, pixels_of(frame)), stats);
+  clip_overhead_spread(points, head(std::as_const(b.pixel_cell), pixels_of(frame)), overhead_clearance_m_, stats);
   classify_cells(stats, obstacle_spread_m_, b.cell_state);
 }
 
@@ -169,6 +171,7 @@ void GroundStage::reconfigure(const config::PerceptionConfig& p) noexcept {
   params_.point_ground_m = static_cast<float>(p.point_ground_m);
   params_.offset_near = p.extremum_offset_near;
   params_.offset_far = p.extremum_offset_far;
+  overhead_clearance_m_ = static_cast<float>(p.overhead_clearance_m);
 }
 
 void GroundStage::process(Frame& frame) noexcept {
@@ -184,6 +187,8 @@ void GroundStage::process(Frame& frame) noexcept {
                        b.cell_ground_points, b.cell_obstacle_points, floor_, floor_stamp_, ++scan_);
   split_obstacle_cells(points, pixel_cell, b.cell_state, b.cell_min_z, params_, labels, b.cell_ground_points,
                        b.cell_obstacle_points);
+  discount_overhead_obstacles(points, pixel_cell, b.ground_g, params_, overhead_clearance_m_, labels,
+                              b.cell_obstacle_points);
   label_beyond_map(points, pixel_cell, b.image_rows, b.image_cols, params_, refine_, labels);
   mark_steps(b.ground_g, grid_.rows, grid_.cols, params_, b.step_cell);
   const std::size_t n = grid_.cells();

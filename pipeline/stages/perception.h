@@ -15,6 +15,7 @@
 #include "drivers/common/scan_assembler.h"
 #include "pipeline/stages/fusion.h"
 #include "pipeline/stages/ground_refine.h"
+#include "pipeline/stages/overhead.h"
 #include "pipeline/stages/ground_model.h"
 #include "pipeline/stages/mount_estimator.h"
 #include "pipeline/stages/polar.h"
@@ -58,7 +59,8 @@ class ElevationStage final : public Stage {
   void reconfigure(const config::PerceptionConfig& perception) noexcept override;
 
  private:
-  float obstacle_spread_m_;
+  float obstacle_spread_m_ = 0.15f;
+  float overhead_clearance_m_ = 2.5f;
 };
 
 // Ground model (Eqs. 5-7) and point labels (Eq. 4); also the obstacle cells used downstream.
@@ -75,6 +77,7 @@ class GroundStage final : public Stage {
   std::vector<uint16_t> low_count_;
   std::vector<float> g_a_, g_b_;
   GroundRefineParams refine_;
+  float overhead_clearance_m_ = 2.5f;
   std::vector<float> floor_;
   std::vector<uint32_t> floor_stamp_;
   uint32_t scan_ = 0;

@@ -44,6 +44,8 @@ grid:
 # Thresholds of the double-projection method (defaults are the paper's values). All [live].
 perception:
   obstacle_spread_m: 0.15        # m, > 0: max-min height in a cell above which it is an obstacle; default 0.15
+  overhead_clearance_m: 2.5      # m, > 0: points higher above the cell's lowest point or the ground model are overhead
+                                 # (bridges, branches): no obstacle; default 2.5
   ground_height_limit_m: 5.0     # m, > 0: H, Eq. 5 normalisation / ground search limit; default 5
   low_point_band_m: 0.05         # m, > 0: vh_th, Eq. 5, points this close to the cell minimum; default 0.05
   point_ground_m: 0.15           # m, > 0: Z_th, Eq. 4, |ground - z| below this is ground; default 0.15
