@@ -58,18 +58,32 @@ void morph3(std::span<const uint8_t> in, int rows, int cols, bool dilate, std::s
 
 void downsample_any(std::span<const uint8_t> full, const GridShape& full_grid, std::span<uint8_t> half,
                     const GridShape& half_grid) noexcept {
-  std::fill(half.begin(), half.end(), uint8_t{0});
-  for (int r = 0; r < full_grid.rows; ++r) {
-    for (int c = 0; c < full_grid.cols; ++c) {
-      if (full[at(r, c, full_grid.cols)]) half[at(r / 2, c / 2, half_grid.cols)] = 1;
+  // Row pairs OR-ed first, then column pairs: plain passes over contiguous bytes that the compiler vectorises.
+  const auto fcols = static_cast<std::size_t>(full_grid.cols), hcols = static_cast<std::size_t>(half_grid.cols);
+  for (int hr = 0; hr < half_grid.rows; ++hr) {
+    const int r0 = 2 * hr, r1 = std::min(r0 + 1, full_grid.rows - 1);
+    const uint8_t* a = full.data() + static_cast<std::size_t>(r0) * fcols;
+    const uint8_t* b = full.data() + static_cast<std::size_t>(r1) * fcols;
+    uint8_t* out = half.data() + static_cast<std::size_t>(hr) * hcols;
+    const std::size_t pairs = fcols / 2;
+    for (std::size_t c = 0; c < pairs; ++c) {
+      out[c] = static_cast<uint8_t>((a[2 * c] | a[2 * c + 1] | b[2 * c] | b[2 * c + 1]) != 0);
     }
+    if (fcols % 2 != 0) out[pairs] = static_cast<uint8_t>((a[fcols - 1] | b[fcols - 1]) != 0);
   }
 }
 
 void upsample(std::span<const uint8_t> half, const GridShape& half_grid, std::span<uint8_t> full,
               const GridShape& full_grid) noexcept {
+  const auto fcols = static_cast<std::size_t>(full_grid.cols), hcols = static_cast<std::size_t>(half_grid.cols);
   for (int r = 0; r < full_grid.rows; ++r) {
-    for (int c = 0; c < full_grid.cols; ++c) full[at(r, c, full_grid.cols)] = half[at(r / 2, c / 2, half_grid.cols)];
+    uint8_t* out = full.data() + static_cast<std::size_t>(r) * fcols;
+    if (r % 2 == 1) {  // the same half row as the row above
+      std::copy_n(out - fcols, fcols, out);
+      continue;
+    }
+    const uint8_t* in = half.data() + static_cast<std::size_t>(r / 2) * hcols;
+    for (std::size_t c = 0; c < fcols; ++c) out[c] = in[c / 2];
   }
 }
 
