@@ -262,7 +262,8 @@ void RoadStage::process(Frame& frame) noexcept {
   const float lowest = row_elevation_deg_.empty() ? 0.0f : *std::min_element(row_elevation_deg_.begin(), row_elevation_deg_.end());
   const float blind = blind_radius(lowest, height, blind_margin_m_, max_distance_m_);
   ComponentAnchor anchor;
-  anchor.radius_m = blind + kAnchorReachM;
+  // A tilted sensor's lowest beam lands farther on one side (up to h / tan(-(lowest + tilt))): the anchor must reach it.
+  anchor.radius_m = blind_radius(lowest + tilt, height, blind_margin_m_, max_distance_m_) + kAnchorReachM;
   keep_large_components(candidate_, points, kMaxLinkStepM, rows, cols, min_component_, anchor, parent_, size_,
                         head(b.road_pixel, pixels_of(frame)));
   road_area(points, head(std::as_const(b.road_pixel), pixels_of(frame)), rows, cols, lut_, blind, boundary_,
