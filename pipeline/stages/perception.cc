@@ -138,17 +138,19 @@ void MountStage::process(Frame& frame) noexcept {
 
 // ------------------------------------------------------------------------------------------------------------ elevation
 
-ElevationStage::ElevationStage(const config::Config& config)
-    : obstacle_spread_m_(static_cast<float>(config.perception.obstacle_spread_m)) {}
+ElevationStage::ElevationStage(const config::Config& config) { reconfigure(config.perception); }
 
 void ElevationStage::reconfigure(const config::PerceptionConfig& perception) noexcept {
   obstacle_spread_m_ = static_cast<float>(perception.obstacle_spread_m);
+  overhead_clearance_m_ = static_cast<float>(perception.overhead_clearance_m);
 }
 
 void ElevationStage::process(Frame& frame) noexcept {
   auto& b = frame.perception;
   const CellStats stats{b.cell_min_z, b.cell_max_z, b.cell_points};
-  project_points(perception_points(frame), b.grid, head(b.pixel_cell, pixels_of(frame)), stats);
+  const PointsView points = perception_points(frame);
+  project_points(points, b.grid, head(b.pixel_cell, pixels_of(frame)), stats);
+  clip_overhead_spread(points, head(std::as_const(b.pixel_cell), pixels_of(frame)), overhead_clearance_m_, stats);
   classify_cells(stats, obstacle_spread_m_, b.cell_state);
 }
 
@@ -158,6 +160,8 @@ GroundStage::GroundStage(const config::Config& config) : grid_(GridShape::from(c
   reconfigure(config.perception);
   low_count_.assign(grid_.cells(), 0);
   g_a_.assign(grid_.cells(), 0.0f);
+  floor_.assign(grid_.cells(), 0.0f);
+  floor_stamp_.assign(grid_.cells(), 0u);
   g_b_.assign(grid_.cells(), 0.0f);
 }
 
@@ -167,6 +171,7 @@ void GroundStage::reconfigure(const config::PerceptionConfig& p) noexcept {
   params_.point_ground_m = static_cast<float>(p.point_ground_m);
   params_.offset_near = p.extremum_offset_near;
   params_.offset_far = p.extremum_offset_far;
+  overhead_clearance_m_ = static_cast<float>(p.overhead_clearance_m);
 }
 
 void GroundStage::process(Frame& frame) noexcept {
@@ -176,8 +181,15 @@ void GroundStage::process(Frame& frame) noexcept {
   init_reference(points, pixel_cell, b.cell_state, b.cell_min_z, params_, low_count_, g_a_);
   dilate_unknown(g_a_, grid_.rows, grid_.cols, b.ground_g, g_b_);  // ground_g serves as scratch here
   extremum_filter(g_b_, grid_.rows, grid_.cols, params_.offset_near, params_.offset_far, b.ground_g);
-  label_points(points, pixel_cell, b.ground_g, params_, head(b.point_label, pixels_of(frame)), b.cell_ground_points,
-               b.cell_obstacle_points);
+  const auto labels = head(b.point_label, pixels_of(frame));
+  label_points(points, pixel_cell, b.ground_g, params_, labels, b.cell_ground_points, b.cell_obstacle_points);
+  reject_raised_ground(points, pixel_cell, b.ground_g, grid_.rows, grid_.cols, params_, refine_, labels,
+                       b.cell_ground_points, b.cell_obstacle_points, floor_, floor_stamp_, ++scan_);
+  split_obstacle_cells(points, pixel_cell, b.cell_state, b.cell_min_z, b.cell_max_z, params_, refine_, labels,
+                       b.cell_ground_points, b.cell_obstacle_points);
+  discount_overhead_obstacles(points, pixel_cell, b.ground_g, params_, overhead_clearance_m_, labels,
+                              b.cell_obstacle_points);
+  label_beyond_map(points, pixel_cell, b.image_rows, b.image_cols, params_, refine_, labels);
   mark_steps(b.ground_g, grid_.rows, grid_.cols, params_, b.step_cell);
   mark_obstacle_cells(b.cell_state, b.cell_ground_points, b.cell_obstacle_points, b.obstacle_cell);
 }
@@ -226,11 +238,16 @@ void RoadStage::process(Frame& frame) noexcept {
   // The gaps of Eq. 9 are then stride columns wide.
   for (std::size_t r = 0; r < s_dth_.size(); ++r) s_dth_[r] *= static_cast<float>(stride_[r]);
   const PointsView points = perception_points(frame);
-  // Ground points on a step (kerb) cell are not road and block their neighbours like obstacle points (Eq. 8).
+  // Ground points on a step (kerb) cell are not road and block their neighbours like obstacle points (Eq. 8); points
+  // outside the map (labelled from their column by the ground stage) take no part.
   const std::size_t pixels = pixels_of(frame);
   for (std::size_t i = 0; i < pixels; ++i) {
     const int32_t cell = b.pixel_cell[i];
-    road_labels_[i] = (cell >= 0 && b.step_cell[static_cast<std::size_t>(cell)] &&
+    if (cell < 0) {
+      road_labels_[i] = static_cast<uint8_t>(PointLabel::kNone);
+      continue;
+    }
+    road_labels_[i] = (b.step_cell[static_cast<std::size_t>(cell)] &&
                        b.point_label[i] == static_cast<uint8_t>(PointLabel::kGround))
                           ? static_cast<uint8_t>(PointLabel::kObstacle)
                           : b.point_label[i];
@@ -239,7 +256,8 @@ void RoadStage::process(Frame& frame) noexcept {
   const float lowest = row_elevation_deg_.empty() ? 0.0f : *std::min_element(row_elevation_deg_.begin(), row_elevation_deg_.end());
   const float blind = blind_radius(lowest, height, blind_margin_m_, max_distance_m_);
   ComponentAnchor anchor;
-  anchor.radius_m = blind + kAnchorReachM;
+  // A tilted sensor's lowest beam lands farther on one side (up to h / tan(-(lowest + tilt))): the anchor must reach it.
+  anchor.radius_m = blind_radius(lowest + tilt, height, blind_margin_m_, max_distance_m_) + kAnchorReachM;
   keep_large_components(candidate_, points, kMaxLinkStepM, rows, cols, min_component_, anchor, parent_, size_,
                         head(b.road_pixel, pixels_of(frame)));
   road_area(points, head(std::as_const(b.road_pixel), pixels_of(frame)), rows, cols, lut_, blind, boundary_,

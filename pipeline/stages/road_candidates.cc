@@ -234,7 +234,10 @@ std::array<bool, kAngleLanes> run_ground_tests(const PointsView& p, std::span<co
     const std::size_t i = i0 + lane;
     const uint8_t up = has_up ? label[i + ucols] : uint8_t{0};
     const uint8_t down = has_down ? label[i - ucols] : uint8_t{0};
-    const bool blocked = blocks_road(up) || blocks_road(down) || blocks_road(label[i - 1]) || blocks_road(label[i + 1]);
+    // Eq. 8 neighbours only count within kEq8ReachM (see road_candidates).
+    const auto near = [&](std::size_t j) noexcept { return squared_distance(p, i, j) <= kEq8ReachM * kEq8ReachM; };
+    const bool blocked = (blocks_road(up) && near(i + ucols)) || (blocks_road(down) && near(i - ucols)) ||
+                         (blocks_road(label[i - 1]) && near(i - 1)) || (blocks_road(label[i + 1]) && near(i + 1));
     const bool steep = (is_ground(up) && steep_up[lane]) || (is_ground(down) && steep_down[lane]);
     keep[lane] = !blocked && !steep;
   }
@@ -355,7 +358,16 @@ int road_candidates(const PointsView& points, std::span<const uint8_t> point_lab
       const uint8_t down = r > 0 ? point_label[i - ucols] : uint8_t{0};
       const uint8_t left_label = point_label[row0 + static_cast<std::size_t>(wrap(c - 1, cols))];
       const uint8_t right_label = point_label[row0 + static_cast<std::size_t>(wrap(c + 1, cols))];
-      if (blocks_road(up) || blocks_road(down) || blocks_road(left_label) || blocks_road(right_label)) return false;
+      // A neighbour farther than kEq8ReachM is not near enough to say anything about this point (a sparse sensor's
+      // next beam up can land metres away, on a wall).
+      const auto blocks = [&](uint8_t label, std::size_t j) noexcept {
+        return blocks_road(label) && squared_distance(points, i, j) <= kEq8ReachM * kEq8ReachM;
+      };
+      if ((r + 1 < rows && blocks(up, i + ucols)) || (r > 0 && blocks(down, i - ucols)) ||
+          blocks(left_label, row0 + static_cast<std::size_t>(wrap(c - 1, cols))) ||
+          blocks(right_label, row0 + static_cast<std::size_t>(wrap(c + 1, cols)))) {
+        return false;
+      }
       return !((is_ground(up) && too_steep(points, i, i + ucols, max_slope, params.slope_tolerance_m)) ||
                (is_ground(down) && too_steep(points, i, i - ucols, max_slope, params.slope_tolerance_m)));
     };

@@ -40,13 +40,14 @@ struct Smoothness {
 Smoothness beam_smoothness(const PointsView& points, int32_t centre, std::span<const int32_t> left,
                            std::span<const int32_t> right) noexcept;
 
-// Road candidates: the pixel and each of its four range-map neighbours that has a point inside the grid are
-// ground (Eq. 8 is Eq. 4 with the same model), s_d < s_dth[row], s_a < S_ath (Eq. 9), and the slope to the ground
+// Road candidates: the pixel is ground and none of its four range-map neighbours within kEq8ReachM (3D) is an
+// obstacle point (Eq. 8 is Eq. 4 with the same model; docs/perception.md choice 7a), s_d < s_dth[row], s_a < S_ath (Eq. 9), and the slope to the ground
 // neighbours in the beams above and below stays within params.max_slope_deg. L and R of a pixel in row r are the
 // ground points met stepping stride[r] columns or more at a time, within neighbours x stride[r] columns (stride 1:
 // the nearest ground points, as in the paper); s_dth should then be stride[r] times the one-column threshold.
 // `index_scratch` holds 3 * cols entries, `gap_scratch` 2 * cols. Returns the number of candidates.
 inline constexpr int kMaxSmoothnessNeighbours = 32;  // upper bound of SmoothnessParams::neighbours
+inline constexpr float kEq8ReachM = 0.3f;           // metres
 int road_candidates(const PointsView& points, std::span<const uint8_t> point_label, int rows, int cols,
                     std::span<const float> s_dth, std::span<const int32_t> stride, const SmoothnessParams& params,
                     std::span<int32_t> index_scratch, std::span<float> gap_scratch,

@@ -37,7 +37,9 @@ Image make_image(int rows, int cols, unsigned seed, const std::vector<int>& full
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> noise(-0.01f, 0.01f), u(0.0f, 1.0f);
   for (int row = 0; row < rows; ++row) {
-    const float radius = 4.0f + 0.7f * static_cast<float>(row);
+    // Rows alternately 0.2 m and 0.7 m apart: an obstacle in the next row is then inside or outside the 0.3 m
+    // reach of Eq. 8 (kEq8ReachM).
+    const float radius = 4.0f + 0.45f * static_cast<float>(row) - (row % 2 == 1 ? 0.25f : 0.0f);
     const bool all_ground = std::find(full.begin(), full.end(), row) != full.end();
     for (int c = 0; c < cols; ++c) {
       const float a = 2.0f * std::numbers::pi_v<float> * static_cast<float>(c) / static_cast<float>(cols);
@@ -73,8 +75,12 @@ std::vector<uint8_t> reference(const Image& im, std::span<const float> s_dth, st
       if (im.label[i] != kGround) continue;
       const uint8_t up = row + 1 < rows ? im.label[at(row + 1, c)] : kNone;
       const uint8_t down = row > 0 ? im.label[at(row - 1, c)] : kNone;
-      if (up == kObstacle || down == kObstacle || im.label[at(row, c - 1)] == kObstacle ||
-          im.label[at(row, c + 1)] == kObstacle) {
+      const auto blocks = [&](uint8_t label, std::size_t j) {
+        const float dx = im.x[i] - im.x[j], dy = im.y[i] - im.y[j], dz = im.z[i] - im.z[j];
+        return label == kObstacle && dx * dx + dy * dy + dz * dz <= kEq8ReachM * kEq8ReachM;
+      };
+      if ((row + 1 < rows && blocks(up, at(row + 1, c))) || (row > 0 && blocks(down, at(row - 1, c))) ||
+          blocks(im.label[at(row, c - 1)], at(row, c - 1)) || blocks(im.label[at(row, c + 1)], at(row, c + 1))) {
         continue;
       }
       if ((up == kGround && steep(i, at(row + 1, c))) || (down == kGround && steep(i, at(row - 1, c)))) continue;
