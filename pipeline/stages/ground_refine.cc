@@ -77,36 +77,37 @@ int split_obstacle_cells(const PointsView& points, std::span<const int32_t> pixe
 
 int label_beyond_map(const PointsView& points, std::span<const int32_t> pixel_cell, int rows, int cols,
                      const GroundModelParams& model, const GroundRefineParams& params,
-                     std::span<uint8_t> point_label) noexcept {
+                     std::span<uint8_t> point_label, std::span<ColumnGround> columns) noexcept {
   int ground = 0;
   const auto ucols = static_cast<std::size_t>(cols);
-  for (int c = 0; c < cols; ++c) {
-    // The last two ground points met going up the column: horizontal distance and height.
-    float d1 = 0.0f, z1 = 0.0f, d2 = 0.0f, z2 = 0.0f;
-    int seen = 0;
-    for (int r = 0; r < rows; ++r) {
-      const std::size_t i = static_cast<std::size_t>(r) * ucols + static_cast<std::size_t>(c);
+  std::fill(columns.begin(), columns.begin() + static_cast<std::ptrdiff_t>(ucols), ColumnGround{});
+  // Row by row (the image's memory order), each column keeping the last two ground points met below.
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t row0 = static_cast<std::size_t>(r) * ucols;
+    for (std::size_t c = 0; c < ucols; ++c) {
+      const std::size_t i = row0 + c;
       if (!(points.range_m[i] > 0.0f)) continue;
-      const float d = std::hypot(points.x[i], points.y[i]), z = points.z[i];
-      if (pixel_cell[i] >= 0) {
-        if (point_label[i] == kGround && d > d2) {
-          d1 = d2, z1 = z2, d2 = d, z2 = z;
-          ++seen;
+      const bool inside = pixel_cell[i] >= 0;
+      if (inside && point_label[i] != kGround) continue;
+      ColumnGround& g = columns[c];
+      // std::hypot is several times slower and its care for overflow is not needed at these magnitudes.
+      const float d = std::sqrt(points.x[i] * points.x[i] + points.y[i] * points.y[i]), z = points.z[i];
+      if (!inside) {
+        bool is_ground = false;
+        if (g.seen >= 2 && d > g.d2 && g.d2 > g.d1) {
+          const float slope =
+              std::clamp((g.z2 - g.z1) / (g.d2 - g.d1), -params.max_beyond_slope, params.max_beyond_slope);
+          const float run = d - g.d2;
+          is_ground = std::fabs(z - (g.z2 + slope * run)) <= model.point_ground_m + params.beyond_grade * run;
         }
+        point_label[i] = is_ground ? kGround : kObstacle;
+        if (!is_ground) continue;
+        ++ground;
+      } else if (!(d > g.d2)) {
         continue;
       }
-      bool is_ground = false;
-      if (seen >= 2 && d > d2 && d2 > d1) {
-        const float slope = std::clamp((z2 - z1) / (d2 - d1), -params.max_beyond_slope, params.max_beyond_slope);
-        const float run = d - d2;
-        is_ground = std::fabs(z - (z2 + slope * run)) <= model.point_ground_m + params.beyond_grade * run;
-      }
-      point_label[i] = is_ground ? kGround : kObstacle;
-      if (is_ground) {
-        ++ground;
-        d1 = d2, z1 = z2, d2 = d, z2 = z;
-        ++seen;
-      }
+      g.d1 = g.d2, g.z1 = g.z2, g.d2 = d, g.z2 = z;
+      ++g.seen;
     }
   }
   return ground;

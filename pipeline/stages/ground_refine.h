@@ -50,8 +50,13 @@ int split_obstacle_cells(const PointsView& points, std::span<const int32_t> pixe
 // model.point_ground_m + params.beyond_grade * run of the line through the last two ground points below it (run =
 // horizontal distance from the last one; slope clamped to params.max_beyond_slope); otherwise obstacle. With fewer
 // than two ground points below it is an obstacle. Returns the points labelled ground.
+// `columns` is scratch of at least `cols` entries.
+struct ColumnGround {
+  float d1 = 0.0f, z1 = 0.0f, d2 = 0.0f, z2 = 0.0f;  // the last two ground points: horizontal distance, height
+  int seen = 0;
+};
 int label_beyond_map(const PointsView& points, std::span<const int32_t> pixel_cell, int rows, int cols,
                      const GroundModelParams& model, const GroundRefineParams& params,
-                     std::span<uint8_t> point_label) noexcept;
+                     std::span<uint8_t> point_label, std::span<ColumnGround> columns) noexcept;
 
 }  // namespace drivable::pipeline

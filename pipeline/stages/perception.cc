@@ -156,8 +156,10 @@ void ElevationStage::process(Frame& frame) noexcept {
 
 // --------------------------------------------------------------------------------------------------------------- ground
 
-GroundStage::GroundStage(const config::Config& config) : grid_(GridShape::from(config.grid)) {
+GroundStage::GroundStage(const config::Config& config, const drivers::ImageGeometry& geometry)
+    : grid_(GridShape::from(config.grid)) {
   reconfigure(config.perception);
+  columns_.assign(static_cast<std::size_t>(std::max(geometry.cols, 0)), ColumnGround{});
   low_count_.assign(grid_.cells(), 0);
   g_a_.assign(grid_.cells(), 0.0f);
   floor_.assign(grid_.cells(), 0.0f);
@@ -189,7 +191,9 @@ void GroundStage::process(Frame& frame) noexcept {
                        b.cell_ground_points, b.cell_obstacle_points);
   discount_overhead_obstacles(points, pixel_cell, b.ground_g, params_, overhead_clearance_m_, labels,
                               b.cell_obstacle_points);
-  label_beyond_map(points, pixel_cell, b.image_rows, b.image_cols, params_, refine_, labels);
+  if (columns_.size() >= static_cast<std::size_t>(std::max(b.image_cols, 0))) {  // else not the configured image
+    label_beyond_map(points, pixel_cell, b.image_rows, b.image_cols, params_, refine_, labels, columns_);
+  }
   mark_steps(b.ground_g, grid_.rows, grid_.cols, params_, b.step_cell);
   mark_obstacle_cells(b.cell_state, b.cell_ground_points, b.cell_obstacle_points, b.obstacle_cell);
 }
@@ -367,7 +371,7 @@ StageList make_perception_stages(const config::Config& config, const drivers::Im
   StageList stages;
   stages.push_back(std::make_unique<MountStage>(config, geometry));
   stages.push_back(std::make_unique<ElevationStage>(config));
-  stages.push_back(std::make_unique<GroundStage>(config));
+  stages.push_back(std::make_unique<GroundStage>(config, geometry));
   stages.push_back(std::make_unique<RoadStage>(config, geometry));
   stages.push_back(std::make_unique<ReachableStage>(config));
   stages.push_back(std::make_unique<FusionStage>(config));

@@ -66,7 +66,7 @@ class ElevationStage final : public Stage {
 // Ground model (Eqs. 5-7) and point labels (Eq. 4); also the obstacle cells used downstream.
 class GroundStage final : public Stage {
  public:
-  explicit GroundStage(const config::Config& config);
+  GroundStage(const config::Config& config, const drivers::ImageGeometry& geometry);
   [[nodiscard]] std::string_view name() const noexcept override { return "ground"; }
   void process(Frame& frame) noexcept override;
   void reconfigure(const config::PerceptionConfig& perception) noexcept override;
@@ -81,6 +81,7 @@ class GroundStage final : public Stage {
   std::vector<float> floor_;
   std::vector<uint32_t> floor_stamp_;
   uint32_t scan_ = 0;
+  std::vector<ColumnGround> columns_;  // label_beyond_map scratch, one per image column
 };
 
 // Road labelling (Eqs. 8-9, components) and the road area M2 with the blind circle.

@@ -108,7 +108,8 @@ TEST(GroundRefine, PointsBeyondTheMapContinueTheGroundOfTheirColumn) {
       }
     }
   }
-  EXPECT_EQ(label_beyond_map(p.view(), cell, 5, 2, GroundModelParams{}, GroundRefineParams{}, label), 2);
+  std::vector<ColumnGround> columns(2);
+  EXPECT_EQ(label_beyond_map(p.view(), cell, 5, 2, GroundModelParams{}, GroundRefineParams{}, label, columns), 2);
   EXPECT_EQ(label[index(3, 0)], kGround);
   EXPECT_EQ(label[index(4, 0)], kGround);
   EXPECT_EQ(label[index(3, 1)], kObstacle);
@@ -123,7 +124,8 @@ TEST(GroundRefine, APointBeyondTheMapWithoutGroundBelowIsAnObstacle) {
   p.add(80.0f, 0.0f, 0.0f);
   std::vector<int32_t> cell{3, -1};
   std::vector<uint8_t> label{kObstacle, kNone};
-  EXPECT_EQ(label_beyond_map(p.view(), cell, 2, 1, GroundModelParams{}, GroundRefineParams{}, label), 0);
+  std::vector<ColumnGround> columns(1);
+  EXPECT_EQ(label_beyond_map(p.view(), cell, 2, 1, GroundModelParams{}, GroundRefineParams{}, label, columns), 0);
   EXPECT_EQ(label[1], kObstacle);
 }
 
