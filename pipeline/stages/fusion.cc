@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -35,16 +36,63 @@ void move_previous(std::span<const uint8_t> previous, const GridShape& grid, con
     std::copy(previous.begin(), previous.end(), moved.begin());
     return;
   }
+  // Only target cells whose source can lie in the bounding box of the set cells of `previous` need the transform;
+  // the others are 0. The box is found first; per row the column range comes from the linear source coordinates,
+  // widened by two cells against rounding, and every cell in it is computed exactly as before.
+  int r0 = grid.rows, r1 = -1, c0 = grid.cols, c1 = -1;
+  for (int r = 0; r < grid.rows; ++r) {
+    const uint8_t* row = previous.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(grid.cols);
+    int first = -1, last = -1;
+    for (int col = 0; col < grid.cols; ++col) {
+      if (row[col] == 0) continue;
+      if (first < 0) first = col;
+      last = col;
+    }
+    if (first < 0) continue;
+    r0 = std::min(r0, r), r1 = std::max(r1, r), c0 = std::min(c0, first), c1 = std::max(c1, last);
+  }
+  std::fill(moved.begin(), moved.end(), uint8_t{0});
+  if (r1 < 0) return;
   const auto c = static_cast<float>(std::cos(motion.yaw)), s = static_cast<float>(std::sin(motion.yaw));
   const auto tx = static_cast<float>(motion.x), ty = static_cast<float>(motion.y);
   const float inv = 1.0f / grid.cell_m;
+  // floor() without a library call (the build has no SSE4.1 rounding): exact for the grid's magnitudes.
+  const auto floor_int = [](float v) noexcept {
+    const int t = static_cast<int>(v);
+    return t - (static_cast<float>(t) > v ? 1 : 0);
+  };
+  // Source coordinates in cells, relative to the vehicle cell, of target (r, col): u = a_u + b_u * col (rows),
+  // v = a_v + b_v * col (columns). The box in the same units: u in [r0 - vr, r1 - vr + 1), v in [c0 - vc, c1 - vc + 1).
+  const double lo_u = r0 - grid.vehicle_row, hi_u = r1 - grid.vehicle_row + 1;
+  const double lo_v = c0 - grid.vehicle_col, hi_v = c1 - grid.vehicle_col + 1;
+  const double bu = -static_cast<double>(s), bv = static_cast<double>(c);  // per column, in cells
+  const auto range = [](double a, double b, double lo, double hi, double& from, double& to) {
+    if (b == 0.0) {
+      if (a < lo || a >= hi) from = 1.0, to = 0.0;  // empty
+      return;
+    }
+    double t0 = (lo - a) / b, t1 = (hi - a) / b;
+    if (t0 > t1) std::swap(t0, t1);
+    from = std::max(from, t0), to = std::min(to, t1);
+  };
   for (int r = 0; r < grid.rows; ++r) {
     const float x = grid.centre_x(r);
-    for (int col = 0; col < grid.cols; ++col) {
+    const float cx = c * x, sx = s * x;  // the same products the per-cell expressions start with
+    // Continuous source position of column 0's centre, in cells.
+    const double y0 = grid.centre_y(0);
+    const double au = (static_cast<double>(cx) - static_cast<double>(s) * y0 + tx) * inv;
+    const double av = (static_cast<double>(sx) + static_cast<double>(c) * y0 + ty) * inv;
+    double from = 0.0, to = grid.cols - 1;
+    range(au, bu, lo_u, hi_u, from, to);
+    range(av, bv, lo_v, hi_v, from, to);
+    if (from > to) continue;
+    const int first = std::max(0, static_cast<int>(std::floor(from)) - 2);
+    const int last = std::min(grid.cols - 1, static_cast<int>(std::ceil(to)) + 2);
+    for (int col = first; col <= last; ++col) {
       const float y = grid.centre_y(col);
-      const float px = c * x - s * y + tx, py = s * x + c * y + ty;
-      const int pr = static_cast<int>(std::floor(px * inv)) + grid.vehicle_row;
-      const int pc = static_cast<int>(std::floor(py * inv)) + grid.vehicle_col;
+      const float px = cx - s * y + tx, py = sx + c * y + ty;
+      const int pr = floor_int(px * inv) + grid.vehicle_row;
+      const int pc = floor_int(py * inv) + grid.vehicle_col;
       moved[static_cast<std::size_t>(grid.index(r, col))] =
           grid.contains(pr, pc) ? previous[static_cast<std::size_t>(grid.index(pr, pc))] : uint8_t{0};
     }

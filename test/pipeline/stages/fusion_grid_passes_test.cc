@@ -3,6 +3,7 @@
 // cells of every combination, and grid sizes that are not multiples of the vector widths.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -117,6 +118,38 @@ TEST(PerceptionGridFastPath, OutputClassesAndHeightsEqualTheFirstMatchRule) {
     }
     EXPECT_EQ(grid.confidence[c], b.drivable_probability[c]);
   }
+}
+
+TEST(FusionFastPaths, MovedPreviousAreaEqualsTheCellByCellTransform) {
+  // Reference: every target cell takes the source cell under its centre moved by the motion (floor, as the header
+  // says), 0 outside the grid. The fast path only visits rows / columns whose source can be in the set cells' box.
+  const GridShape grid{151, 101, 0.2f, 50, 50};
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> shift(-3.0, 3.0), turn(-0.6, 0.6);
+  std::vector<uint8_t> previous(grid.cells(), 0), moved(grid.cells()), expected(grid.cells());
+  for (int r = 60; r < 110; ++r)
+    for (int c = 30; c < 70; ++c) previous[static_cast<std::size_t>(grid.index(r, c))] = (r * 7 + c * 3) % 5 != 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const PlanarMotion m{shift(rng), shift(rng), trial == 0 ? 0.0 : turn(rng)};
+    const float c = static_cast<float>(std::cos(m.yaw)), s = static_cast<float>(std::sin(m.yaw));
+    for (int r = 0; r < grid.rows; ++r) {
+      for (int col = 0; col < grid.cols; ++col) {
+        const float x = grid.centre_x(r), y = grid.centre_y(col);
+        const float px = c * x - s * y + static_cast<float>(m.x), py = s * x + c * y + static_cast<float>(m.y);
+        const float inv = 1.0f / grid.cell_m;
+        const int qr = static_cast<int>(std::floor(px * inv)) + grid.vehicle_row;
+        const int qc = static_cast<int>(std::floor(py * inv)) + grid.vehicle_col;
+        expected[static_cast<std::size_t>(grid.index(r, col))] =
+            grid.contains(qr, qc) ? previous[static_cast<std::size_t>(grid.index(qr, qc))] : uint8_t{0};
+      }
+    }
+    move_previous(previous, grid, m, moved);
+    ASSERT_EQ(moved, expected) << "motion " << m.x << ", " << m.y << ", " << m.yaw;
+  }
+  // An empty previous area moves to an empty one.
+  std::fill(previous.begin(), previous.end(), uint8_t{0});
+  move_previous(previous, grid, PlanarMotion{1.0, 0.5, 0.1}, moved);
+  EXPECT_EQ(std::count(moved.begin(), moved.end(), uint8_t{1}), 0);
 }
 
 }  // namespace
