@@ -25,6 +25,14 @@ float window_floor(std::span<const float> g, int rows, int cols, int r, int c, i
   return lo;
 }
 
+// Relabels ground point i of `cell` as an obstacle point and moves it between the cell's counts.
+void to_obstacle(std::size_t i, std::size_t cell, std::span<uint8_t> point_label, std::span<uint16_t> ground_points,
+                 std::span<uint16_t> obstacle_points) noexcept {
+  point_label[i] = kObstacle;
+  if (ground_points[cell] > 0) --ground_points[cell];
+  if (obstacle_points[cell] != std::numeric_limits<uint16_t>::max()) ++obstacle_points[cell];
+}
+
 }  // namespace
 
 int reject_raised_ground(const PointsView& points, std::span<const int32_t> pixel_cell, std::span<const float> g,
@@ -46,9 +54,7 @@ int reject_raised_ground(const PointsView& points, std::span<const int32_t> pixe
       stamp[cell] = scan;
     }
     if (g_from_height(points.z[i], model.height_limit_m) - floor[cell] <= max_rise_g) continue;
-    point_label[i] = kObstacle;
-    if (cell_ground_points[cell] > 0) --cell_ground_points[cell];
-    if (cell_obstacle_points[cell] != std::numeric_limits<uint16_t>::max()) ++cell_obstacle_points[cell];
+    to_obstacle(i, cell, point_label, cell_ground_points, cell_obstacle_points);
     ++relabelled;
   }
   return relabelled;
@@ -67,9 +73,7 @@ int split_obstacle_cells(const PointsView& points, std::span<const int32_t> pixe
     if (cell_state[cell] != static_cast<uint8_t>(CellState::kObstacle)) continue;
     if (cell_max_z[cell] - cell_min_z[cell] <= params.tall_spread_m) continue;  // a kerb, not a wall
     if (points.z[i] - cell_min_z[cell] < model.low_band_m) continue;
-    point_label[i] = kObstacle;
-    if (cell_ground_points[cell] > 0) --cell_ground_points[cell];
-    if (cell_obstacle_points[cell] != std::numeric_limits<uint16_t>::max()) ++cell_obstacle_points[cell];
+    to_obstacle(i, cell, point_label, cell_ground_points, cell_obstacle_points);
     ++relabelled;
   }
   return relabelled;
