@@ -1,0 +1,90 @@
+// Issue 6: "the defaults must hold for every supported model and for mounting heights from 0.5 m to 2.5 m and tilts
+// up to 15 degrees, with the mounting pose from the configuration". Renders urban-curbs (kerbs, walls, a parked car)
+// for the VLP-16 and the HDL-64E S2 at each mount below, configures that mount (as drivable-eval --sim does from
+// meta.yaml) and checks ground F1 and drivable IoU against floors set from its scores of 2026-12-13 (2 rotations,
+// noted beside each row; docs/evaluation.md, "Mounting poses", has the 3-rotation table) minus about 2 points: a method that hard-codes the height, or whose road anchor misses where a
+// tilted sensor's lowest beam lands, falls far below them (the HDL-64E pitched 15 degrees was at 15 % before).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <numbers>
+#include <string>
+
+#include "drivers/registry/registry.h"
+#include "test/support/test_paths.h"
+#include "tools/sim/scene_capture.h"
+#include "tools/simcore/capture.h"
+#include "tools/simcore/evaluate.h"
+#include "tools/simcore/scene_yaml.h"
+
+namespace drivable::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct MountCase {
+  const char* name;
+  const char* model;
+  double z_m, roll_deg, pitch_deg;
+  double ground_f1, drivable_iou;  // minimum, fraction
+};
+
+constexpr MountCase kCases[] = {
+    // name, model, z, roll, pitch, ground F1 floor, drivable IoU floor; measured (2 rotations) in the comment.
+    {"low_0m5", "vlp16", 0.5, 0, 0, 0.97, 0.84},          // 0.9902 / 0.8645
+    {"low_0m5", "hdl64e-s2", 0.5, 0, 0, 0.96, 0.75},      // 0.9885 / 0.7754
+    {"high_2m5", "vlp16", 2.5, 0, 0, 0.93, 0.78},         // 0.9512 / 0.8029
+    {"high_2m5", "hdl64e-s2", 2.5, 0, 0, 0.96, 0.77},     // 0.9810 / 0.7889
+    {"pitch_10", "vlp16", 1.8, 0, 10, 0.93, 0.72},        // 0.9561 / 0.7435
+    {"pitch_10", "hdl64e-s2", 1.8, 0, 10, 0.96, 0.75},    // 0.9817 / 0.7778
+    {"pitch_minus15", "vlp16", 1.8, 0, -15, 0.93, 0.77},  // 0.9555 / 0.7977
+    {"pitch_minus15", "hdl64e-s2", 1.8, 0, -15, 0.96, 0.72},  // 0.9821 / 0.7485
+    {"roll_minus15", "vlp16", 2.0, -15, 0, 0.94, 0.77},   // 0.9607 / 0.7910
+    {"roll_minus15", "hdl64e-s2", 2.0, -15, 0, 0.95, 0.86},   // 0.9796 / 0.8897
+    {"roll10_pitch5", "vlp16", 1.5, 10, 5, 0.96, 0.77},   // 0.9800 / 0.7944
+    {"roll10_pitch5", "hdl64e-s2", 1.5, 10, 5, 0.96, 0.83},   // 0.9853 / 0.8575
+};
+
+class MountSweep : public ::testing::TestWithParam<MountCase> {};
+
+TEST_P(MountSweep, DefaultsHoldWithTheConfiguredPose) {
+  const MountCase& c = GetParam();
+  const fs::path scene_path = drivable::test::source_dir() / "test" / "scenes" / "urban-curbs.yaml";
+  const SceneResult parsed = load_scene_file(scene_path.string());
+  ASSERT_TRUE(parsed.ok()) << parsed.errors[0].to_string();
+  const drivers::SensorModel* model = drivers::find_model(c.model);
+  ASSERT_NE(model, nullptr) << c.model;
+  const fs::path dir = fs::temp_directory_path() /
+                       (std::string("drivable_mount_") + c.name + "_" + c.model + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const World world(parsed.scene);
+  CaptureOptions o = scene_capture_options(parsed.scene, 2, dir.string(), scene_path.string());
+  const double k = std::numbers::pi / 180.0;
+  o.sweep.mount = Pose6{0.0, 0.0, c.z_m, c.roll_deg * k, c.pitch_deg * k, 0.0};
+  auto encoder = drivers::make_encoder(*model, model->nominal, false);
+  ASSERT_TRUE(encoder) << c.model;
+  write_capture(world, *model, model->nominal, *encoder, o);
+
+  EvalOptions eo;
+  eo.sim_dir = dir.string();
+  const EvalReport r = eval_sim(eo);
+  fs::remove_all(dir);
+  if (std::getenv("DRIVABLE_ACCURACY_PRINT") != nullptr)
+    std::fprintf(stderr, "%s %s\n%s", c.name, c.model, to_text(r).c_str());
+  ASSERT_TRUE(r.ground_scored);
+  ASSERT_TRUE(r.grid_scored);
+  EXPECT_GE(r.ground.f1().value_or(0.0), c.ground_f1);
+  EXPECT_GE(r.grid.drivable.iou().value_or(0.0), c.drivable_iou);
+}
+
+INSTANTIATE_TEST_SUITE_P(UrbanCurbs, MountSweep, ::testing::ValuesIn(kCases), [](const auto& param_info) {
+  std::string s = std::string(param_info.param.name) + "_" + param_info.param.model;
+  for (char& ch : s) ch = (ch == '-') ? '_' : ch;
+  return s;
+});
+
+}  // namespace
+}  // namespace drivable::sim
