@@ -6,21 +6,14 @@
 // rows in this syntax) and only ever raise them (docs/evaluation.md, "Accuracy tests").
 // ctest label `accuracy` (52 cases, about 0.5 s each in Release). DRIVABLE_ACCURACY_PRINT=1 prints the scores.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <set>
 #include <string>
 #include <utility>
 
-#include "drivers/registry/registry.h"
 #include "test/support/test_paths.h"
-#include "tools/sim/scene_capture.h"
-#include "tools/simcore/capture.h"
-#include "tools/simcore/evaluate.h"
-#include "tools/simcore/scene_yaml.h"
+#include "test/tools/eval/scene_evaluation.h"
 
 namespace drivable::sim {
 namespace {
@@ -100,26 +93,7 @@ class LibraryAccuracy : public ::testing::TestWithParam<LibraryThreshold> {};
 
 TEST_P(LibraryAccuracy, ScoresStayAtOrAboveThresholds) {
   const LibraryThreshold& t = GetParam();
-  const fs::path scene_path = drivable::test::source_dir() / "test" / "scenes" / (std::string(t.scene) + ".yaml");
-  const SceneResult parsed = load_scene_file(scene_path.string());
-  ASSERT_TRUE(parsed.ok()) << parsed.errors[0].to_string();
-  const drivers::SensorModel* model = drivers::find_model(t.model);
-  ASSERT_NE(model, nullptr) << t.model;
-  const fs::path dir = fs::temp_directory_path() /
-                       (std::string("drivable_library_") + t.scene + "_" + t.model + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  const World world(parsed.scene);
-  const CaptureOptions o = scene_capture_options(parsed.scene, kFrames, dir.string(), scene_path.string());
-  auto encoder = drivers::make_encoder(*model, model->nominal, false);
-  ASSERT_TRUE(encoder) << t.model;
-  write_capture(world, *model, model->nominal, *encoder, o);
-
-  EvalOptions eo;
-  eo.sim_dir = dir.string();
-  const EvalReport r = eval_sim(eo);
-  fs::remove_all(dir);
-  if (std::getenv("DRIVABLE_ACCURACY_PRINT") != nullptr)
-    std::fprintf(stderr, "%s %s\n%s", t.scene, t.model, to_text(r).c_str());
+  const EvalReport r = render_and_evaluate(t.scene, t.model, kFrames);
   EXPECT_EQ(r.frames, kFrames);
   ASSERT_TRUE(r.ground_scored);
   ASSERT_TRUE(r.grid_scored);

@@ -5,25 +5,14 @@
 // noted beside each row; docs/evaluation.md, "Mounting poses", has the 3-rotation table) minus about 2 points: a method that hard-codes the height, or whose road anchor misses where a
 // tilted sensor's lowest beam lands, falls far below them (the HDL-64E pitched 15 degrees was at 15 % before).
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <cstdio>
-#include <cstdlib>
-#include <filesystem>
 #include <numbers>
 #include <string>
 
-#include "drivers/registry/registry.h"
-#include "test/support/test_paths.h"
-#include "tools/sim/scene_capture.h"
-#include "tools/simcore/capture.h"
-#include "tools/simcore/evaluate.h"
-#include "tools/simcore/scene_yaml.h"
+#include "test/tools/eval/scene_evaluation.h"
 
 namespace drivable::sim {
 namespace {
-
-namespace fs = std::filesystem;
 
 struct MountCase {
   const char* name;
@@ -52,28 +41,9 @@ class MountSweep : public ::testing::TestWithParam<MountCase> {};
 
 TEST_P(MountSweep, DefaultsHoldWithTheConfiguredPose) {
   const MountCase& c = GetParam();
-  const fs::path scene_path = drivable::test::source_dir() / "test" / "scenes" / "urban-curbs.yaml";
-  const SceneResult parsed = load_scene_file(scene_path.string());
-  ASSERT_TRUE(parsed.ok()) << parsed.errors[0].to_string();
-  const drivers::SensorModel* model = drivers::find_model(c.model);
-  ASSERT_NE(model, nullptr) << c.model;
-  const fs::path dir = fs::temp_directory_path() /
-                       (std::string("drivable_mount_") + c.name + "_" + c.model + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  const World world(parsed.scene);
-  CaptureOptions o = scene_capture_options(parsed.scene, 2, dir.string(), scene_path.string());
   const double k = std::numbers::pi / 180.0;
-  o.sweep.mount = Pose6{0.0, 0.0, c.z_m, c.roll_deg * k, c.pitch_deg * k, 0.0};
-  auto encoder = drivers::make_encoder(*model, model->nominal, false);
-  ASSERT_TRUE(encoder) << c.model;
-  write_capture(world, *model, model->nominal, *encoder, o);
-
-  EvalOptions eo;
-  eo.sim_dir = dir.string();
-  const EvalReport r = eval_sim(eo);
-  fs::remove_all(dir);
-  if (std::getenv("DRIVABLE_ACCURACY_PRINT") != nullptr)
-    std::fprintf(stderr, "%s %s\n%s", c.name, c.model, to_text(r).c_str());
+  const EvalReport r =
+      render_and_evaluate("urban-curbs", c.model, 2, Pose6{0.0, 0.0, c.z_m, c.roll_deg * k, c.pitch_deg * k, 0.0});
   ASSERT_TRUE(r.ground_scored);
   ASSERT_TRUE(r.grid_scored);
   EXPECT_GE(r.ground.f1().value_or(0.0), c.ground_f1);
