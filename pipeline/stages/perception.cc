@@ -265,7 +265,7 @@ void RoadStage::process(Frame& frame) noexcept {
   keep_large_components(candidate_, points, kMaxLinkStepM, rows, cols, min_component_, anchor, parent_, size_,
                         head(b.road_pixel, pixels_of(frame)));
   road_area(points, head(std::as_const(b.road_pixel), pixels_of(frame)), rows, cols, lut_, blind, boundary_,
-            b.road_area);
+            b.road_area, road_labels_);
 }
 
 // ------------------------------------------------------------------------------------------------------------ reachable

@@ -132,7 +132,8 @@ int keep_large_components(std::span<const uint8_t> candidate, const PointsView& 
 }
 
 void road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
-               float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area) noexcept {
+               float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area,
+               std::span<const uint8_t> point_label) noexcept {
   const auto bins_u = static_cast<std::size_t>(lut.bins);
   const std::span<float> boundary = scratch.first(bins_u);
   const std::span<float> blind = scratch.subspan(bins_u, bins_u);
@@ -142,6 +143,8 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
     float reach2 = 0.0f;
     std::size_t far = 0;
     bool first = true;
+    int skipped = 0;
+    float last_z = 0.0f;
     for (int r = 0; r < rows; ++r) {
       const std::size_t i = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
       if (!(points.range_m[i] > 0.0f)) continue;
@@ -150,7 +153,18 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
         const auto b = static_cast<std::size_t>(azimuth_bin(points.y[i], points.x[i], lut.bins));
         blind[b] = std::min(blind[b], std::hypot(points.x[i], points.y[i]));
       }
-      if (!road[i]) break;
+      if (!road[i]) {
+        if (skipped < kRoadWalkSkip && reach2 > 0.0f && !point_label.empty() &&
+            point_label[i] == static_cast<uint8_t>(PointLabel::kGround) &&
+            std::abs(points.z[i] - last_z) <= kMaxLinkStepM) {
+          ++skipped;
+          continue;
+        }
+        break;
+      }
+      if (skipped > 0 && std::abs(points.z[i] - last_z) > kMaxLinkStepM) break;
+      skipped = 0;
+      last_z = points.z[i];
       const float d2 = points.x[i] * points.x[i] + points.y[i] * points.y[i];
       if (d2 > reach2) {
         reach2 = d2;

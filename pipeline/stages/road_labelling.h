@@ -63,8 +63,13 @@ int keep_large_components(std::span<const uint8_t> candidate, const PointsView& 
 // per azimuth bin the farthest reach (runs of up to kRoadGapBins empty bins take the nearer of their two ends);
 // every cell up to that distance, plus the blind circle clipped per bin to the nearest return of the bin (with a
 // tilted sensor the unseen area is not a circle; docs/perception.md). `scratch` has 2 * lut.bins entries.
+// Extension (docs/perception.md, E8): with `point_label` given, the walk steps over up to kRoadWalkSkip returns in a
+// row that are ground (PointLabel::kGround) but not road, when the next road point is within kMaxLinkStepM of the
+// height of the last one: one point that misses Eq. 8 or 9 no longer ends the road there.
 inline constexpr int kRoadGapBins = 3;
+inline constexpr int kRoadWalkSkip = 2;
 void road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
-               float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area) noexcept;
+               float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area,
+               std::span<const uint8_t> point_label = {}) noexcept;
 
 }  // namespace drivable::pipeline

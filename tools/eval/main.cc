@@ -9,6 +9,7 @@
 #include <string>
 
 #include "tools/eval/diff_png.h"
+#include "tools/eval/miss_breakdown.h"
 #include "tools/simcore/evaluate.h"
 
 int main(int argc, char** argv) {
@@ -30,9 +31,14 @@ int main(int argc, char** argv) {
   app.add_option("--max-frames", o.max_frames, "Score at most this many frames");
   std::string diff_dir;
   app.add_option("--diff-dir", diff_dir, "--sim: write diff_NNNNNN.png (truth vs output) and layers_NNNNNN.png (M1, M2, M3) per scored frame here");
+  bool misses = false;
+  app.add_flag("--misses", misses, "--sim: also print what the pipeline's layers said where drivable cells were missed");
   CLI11_PARSE(app, argc, argv);
-  if (!diff_dir.empty()) {
-    o.on_grid = [&diff_dir](int frame, const sim::TruthGrid& truth, const drivable::pipeline::Frame& out) {
+  drivable::tools::MissBreakdown breakdown;
+  if (!diff_dir.empty() || misses) {
+    o.on_grid = [&](int frame, const sim::TruthGrid& truth, const drivable::pipeline::Frame& out) {
+      if (misses) breakdown.add(truth, out);
+      if (diff_dir.empty()) return;
       std::string err = drivable::tools::write_diff_png(truth, out.grid, fmt::format("{}/diff_{:06d}.png", diff_dir, frame), 2);
       if (err.empty())
         err = drivable::tools::write_layers_png(truth, out.perception, fmt::format("{}/layers_{:06d}.png", diff_dir, frame), 2);
@@ -46,6 +52,7 @@ int main(int argc, char** argv) {
   try {
     const sim::EvalReport rep = o.sim_dir.empty() ? sim::eval_kitti(o) : sim::eval_sim(o);
     fmt::print("{}", sim::to_text(rep));
+    if (misses) fmt::print("{}", breakdown.to_text());
     if (!o.json_path.empty()) {
       std::ofstream out(o.json_path);
       out << sim::to_json(rep);

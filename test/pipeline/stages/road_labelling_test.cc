@@ -292,5 +292,50 @@ TEST(RoadLabelling, RoadAreaFollowsEachColumnUntilTheFirstNonRoadReturn) {
   EXPECT_EQ(at(2, 1.5f), 0);
 }
 
+TEST(RoadLabelling, RoadAreaStepsOverShortRunsOfGroundThatIsNotRoad) {
+  // 5 rows x 4 columns as above, rows at 2, 4, 6, 8, 10 m, all labelled ground except where noted.
+  // Column 0: road, ground, road, road, road -> the one ground point is stepped over: reach 10 m.
+  // Column 1: road, ground, ground, ground, road -> three in a row end the walk: reach 2 m.
+  // Column 2: road, ground, road at z = 0.3 m (a step up beyond kMaxLinkStepM) -> reach 2 m.
+  // Column 3: road, obstacle, road -> an obstacle ends the walk: reach 2 m.
+  Cloud c;
+  const auto dir = [](int k, float d) {
+    const float a = (5.0f + 90.0f * static_cast<float>(k)) * kPi / 180.0f;
+    return std::pair<float, float>{d * std::cos(a), d * std::sin(a)};
+  };
+  for (float d : {2.0f, 4.0f, 6.0f, 8.0f, 10.0f}) {
+    for (int k = 0; k < 4; ++k) c.add(dir(k, d).first, dir(k, d).second, (k == 2 && d > 5.0f) ? 0.3f : 0.0f);
+  }
+  const std::vector<uint8_t> road{1, 1, 1, 1,  //
+                                  0, 0, 0, 0,  //
+                                  1, 0, 1, 1,  //
+                                  1, 0, 1, 1,  //
+                                  1, 1, 1, 1};
+  constexpr auto kG = static_cast<uint8_t>(PointLabel::kGround), kO = static_cast<uint8_t>(PointLabel::kObstacle);
+  const std::vector<uint8_t> label{kG, kG, kG, kG,  //
+                                   kG, kG, kG, kO,  //
+                                   kG, kG, kG, kG,  //
+                                   kG, kG, kG, kG,  //
+                                   kG, kG, kG, kG};
+  const GridShape g{120, 120, 0.2f, 60, 60};
+  PolarLut lut;
+  lut.build(g, 36);
+  std::vector<float> scratch(72);
+  std::vector<uint8_t> area(g.cells());
+  const auto at = [&](int k, float d) {
+    const auto [x, y] = dir(k, d);
+    return area[static_cast<std::size_t>(g.cell_of(x, y))];
+  };
+  road_area(c.view(), road, 5, 4, lut, 1.0f, scratch, area, label);
+  EXPECT_EQ(at(0, 9.8f), 1);
+  for (int k = 1; k < 4; ++k) {
+    EXPECT_EQ(at(k, 1.8f), 1) << k;
+    EXPECT_EQ(at(k, 3.0f), 0) << k;
+  }
+  // Without labels: the paper's walk, every column ends at its first non-road return.
+  road_area(c.view(), road, 5, 4, lut, 1.0f, scratch, area);
+  EXPECT_EQ(at(0, 3.0f), 0);
+}
+
 }  // namespace
 }  // namespace drivable::pipeline
