@@ -1,6 +1,7 @@
 #include <cmath>
 #include <limits>
 
+#include "pipeline/stages/overhead.h"
 #include "pipeline/stages/stage.h"
 
 namespace drivable::pipeline {
@@ -49,6 +50,7 @@ void PerceptionBuffers::allocate(const config::Config& config, int image_rows_, 
   cell_max_z.assign(cells, -kInf);
   cell_points.assign(cells, 0);
   cell_state.assign(cells, 0);
+  overhead_scratch.assign(2 * overhead_blocks(grid), 0.0f);
   ground_g.assign(cells, 0.0f);
   cell_ground_points.assign(cells, 0);
   cell_obstacle_points.assign(cells, 0);

@@ -150,6 +150,7 @@ void ElevationStage::process(Frame& frame) noexcept {
   const CellStats stats{b.cell_min_z, b.cell_max_z, b.cell_points};
   const PointsView points = perception_points(frame);
   project_points(points, b.grid, head(b.pixel_cell, pixels_of(frame)), stats);
+  drop_overhead_cells(b.grid, overhead_clearance_m_, head(b.pixel_cell, pixels_of(frame)), stats, b.overhead_scratch);
   clip_overhead_spread(points, head(std::as_const(b.pixel_cell), pixels_of(frame)), overhead_clearance_m_, stats);
   classify_cells(stats, obstacle_spread_m_, b.cell_state);
 }

@@ -86,6 +86,7 @@ struct PerceptionBuffers {
   std::vector<float> cell_min_z, cell_max_z;  // metres; +inf / -inf where empty
   std::vector<uint16_t> cell_points;          // returns in the cell (saturating)
   std::vector<uint8_t> cell_state;            // CellState (Max-Min)
+  std::vector<float> overhead_scratch;        // drop_overhead_cells (overhead.h)
   std::vector<float> ground_g;                // ground model G after dilation and filter, Eq. 5 units, 0 = unknown
   std::vector<uint16_t> cell_ground_points;   // points labelled ground by Eq. 4 (saturating)
   std::vector<uint16_t> cell_obstacle_points; // points labelled obstacle by Eq. 4 (saturating)
