@@ -12,6 +12,7 @@
 #include "drivers/common/replay_clock.h"
 #include "drivers/common/udp_source.h"
 #include "pipeline/runtime/thread_placement.h"
+#include "pipeline/stages/deskew.h"
 
 namespace drivable::pipeline::runtime {
 
@@ -65,6 +66,9 @@ class Runtime::Sink final : public drivers::ScanSink {
     f->times = FrameTimes{};
     f->times.completed_ns = rt_.current_host_ns_;
     f->pose = rt_.pose_->pose_at(scan.end_time_ns);
+    // Motion compensation needs the poses over the rotation; the grid is given at the end of it (f->pose).
+    sample_motion([this](int64_t t) { return rt_.pose_->pose_at(t); }, scan.start_time_ns, scan.end_time_ns,
+                  f->motion);
     sensor_.scans.fetch_add(1, std::memory_order_relaxed);
     if (!scan.complete) sensor_.incomplete.fetch_add(1, std::memory_order_relaxed);
     sensor_.packets_in_rotation = 0;

@@ -38,6 +38,10 @@ void PerceptionBuffers::allocate(const config::Config& config, int image_rows_, 
   level_x.assign(pixels, 0.0f);
   level_y.assign(pixels, 0.0f);
   level_z.assign(pixels, 0.0f);
+  deskewed = false;
+  skewed_x.assign(pixels, 0.0f);
+  skewed_y.assign(pixels, 0.0f);
+  skewed_z.assign(pixels, 0.0f);
   sensor_height_m = 0.0;
   sensor_tilt_deg = 0.0;
   mount = MountEstimate{};

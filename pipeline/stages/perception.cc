@@ -1,10 +1,13 @@
 #include "pipeline/stages/perception.h"
 
+#include "pipeline/stages/deskew.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <utility>
 
+#include "pipeline/stages/deskew.h"
 #include "pipeline/stages/elevation_map.h"
 #include "pipeline/stages/grid_output.h"
 #include "pipeline/stages/reachable_area.h"
@@ -47,6 +50,13 @@ PointsView perception_points(const Frame& frame) noexcept {
   if (!b.use_levelled) return scan_points(frame);
   const std::size_t n = pixels_of(frame);
   return PointsView{head(b.level_x, n), head(b.level_y, n), head(b.level_z, n), head(frame.scan.image.range_m, n)};
+}
+
+PointsView range_map_points(const Frame& frame) noexcept {
+  const auto& b = frame.perception;
+  if (!b.deskewed || b.use_levelled) return perception_points(frame);
+  const std::size_t n = pixels_of(frame);
+  return PointsView{head(b.skewed_x, n), head(b.skewed_y, n), head(b.skewed_z, n), head(frame.scan.image.range_m, n)};
 }
 
 // ---------------------------------------------------------------------------------------------------------------- mount
@@ -257,7 +267,7 @@ void RoadStage::process(Frame& frame) noexcept {
                           ? static_cast<uint8_t>(PointLabel::kObstacle)
                           : b.point_label[i];
   }
-  road_candidates(points, road_labels_, rows, cols, s_dth_, stride_, smoothness_, index_, gaps_, candidate_);
+  road_candidates(range_map_points(frame), road_labels_, rows, cols, s_dth_, stride_, smoothness_, index_, gaps_, candidate_);
   const float lowest = row_elevation_deg_.empty() ? 0.0f : *std::min_element(row_elevation_deg_.begin(), row_elevation_deg_.end());
   const float blind = blind_radius(lowest, height, blind_margin_m_, max_distance_m_);
   ComponentAnchor anchor;
@@ -370,6 +380,7 @@ void GridStage::process(Frame& frame) noexcept { write_output_grid(frame.percept
 
 StageList make_perception_stages(const config::Config& config, const drivers::ImageGeometry& geometry) {
   StageList stages;
+  stages.push_back(std::make_unique<DeskewStage>());
   stages.push_back(std::make_unique<MountStage>(config, geometry));
   stages.push_back(std::make_unique<ElevationStage>(config));
   stages.push_back(std::make_unique<GroundStage>(config, geometry));

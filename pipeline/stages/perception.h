@@ -26,6 +26,9 @@ namespace drivable::pipeline {
 
 // The points the stages use this scan: layer 0 of the scan, or its levelled copy (PerceptionBuffers::use_levelled).
 [[nodiscard]] PointsView perception_points(const Frame& frame) noexcept;
+// The points for smoothness along a beam (Eq. 9): the scan as delivered when the deskew stage moved it (the moved
+// scan jumps at the seam), else perception_points.
+[[nodiscard]] PointsView range_map_points(const Frame& frame) noexcept;
 
 // Mount: in the sensor frame, estimates height / roll / pitch from the ground and levels the points; in the vehicle
 // frame, checks the configured pose against the ground (MountEstimate::disagrees).

@@ -73,6 +73,11 @@ struct PerceptionBuffers {
   // them from its estimate); unused when the scan is already in the vehicle frame. Metres.
   bool use_levelled = false;
   std::vector<float> level_x, level_y, level_z;
+  // Layer 0 as the sensor delivered it (each return in the vehicle frame of its own firing time) when the deskew
+  // stage moved the scan (deskew.h): smooth across the whole rotation, for the range-map smoothness of Eq. 9, where
+  // the moved scan jumps at the seam by the motion of one rotation. Metres.
+  bool deskewed = false;
+  std::vector<float> skewed_x, skewed_y, skewed_z;
   double sensor_height_m = 0.0;  // mounting height the stages use this scan (configured or estimated), metres
   double sensor_tilt_deg = 0.0;  // tilt of the sensor axis from vertical (configured or estimated), degrees
   MountEstimate mount;

@@ -6,6 +6,7 @@
 // the stage list is data (make_perception_stages returns it), so adding a stage never touches the runtime.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string_view>
@@ -33,6 +34,14 @@ struct EgoPose {
   bool valid = false;  // false: no pose source; stages assume the vehicle is still
 };
 
+// Vehicle poses spread evenly over one rotation, for motion compensation (pipeline/stages/deskew.h): pose[0] at
+// Scan::start_time_ns, pose[count - 1] at Scan::end_time_ns. count 0: no pose source.
+inline constexpr int kMotionSamples = 5;
+struct MotionSamples {
+  std::array<EgoPose, kMotionSamples> pose{};
+  int count = 0;
+};
+
 // The grid that leaves the daemon. Row index runs along x (forward), column along y (left); cell (r, c)
 // covers x in [(r - vehicle_row) * cell_m, +cell_m), y in [(c - vehicle_col) * cell_m, +cell_m).
 struct OutputGrid {
@@ -58,6 +67,7 @@ struct FrameTimes {
 struct Frame {
   drivers::Scan scan;
   EgoPose pose;
+  MotionSamples motion;
   FrameTimes times;
   PerceptionBuffers perception;  // every perception stage's outputs (pipeline/stages/perception_buffers.h)
   OutputGrid grid;

@@ -21,6 +21,7 @@
 
 #include "config/loader.h"
 #include "drivers/registry/registry.h"
+#include "pipeline/stages/deskew.h"
 #include "pipeline/stages/perception.h"
 #include "tools/simcore/kitti.h"
 #include "tools/simcore/match.h"
@@ -192,6 +193,12 @@ inline EvalReport eval_sim(const EvalOptions& o) {
         const int k = frame_of_scan(f.scan, starts);
         if (o.max_frames > 0 && rep.frames >= o.max_frames) return;
         f.pose = k >= 0 ? interpolate(poses, f.scan.start_time_ns) : pipeline::EgoPose{};
+        if (k >= 0) {
+          pipeline::sample_motion([&](int64_t t) { return interpolate(poses, t); }, f.scan.start_time_ns,
+                                  f.scan.end_time_ns, f.motion);
+        } else {
+          f.motion.count = 0;
+        }
         rep.ms_per_frame.push_back(chain.run(f));
         if (k < 0 || !f.scan.complete) return;  // lead-in / lead-out: run for the fusion, not scored
         ++rep.frames;

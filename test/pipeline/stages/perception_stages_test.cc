@@ -33,7 +33,7 @@ TEST(PerceptionStages, ChainOrderAndNames) {
   const StageList stages = make_perception_stages(f.config, test::make_test_geometry(f.elevations, f.p.cols));
   std::vector<std::string> names;
   for (const auto& s : stages) names.emplace_back(s->name());
-  EXPECT_EQ(names, (std::vector<std::string>{"mount", "elevation", "ground", "road", "reachable", "fusion", "grid"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"deskew", "mount", "elevation", "ground", "road", "reachable", "fusion", "grid"}));
 }
 
 TEST(PerceptionStages, VotingIsSelectableAndStricterWithThree) {

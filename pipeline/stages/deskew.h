@@ -1,0 +1,46 @@
+// Motion compensation (extension E10, docs/perception.md). A spinning sensor takes a rotation over ~0.1 s while the
+// vehicle moves, rolls and pitches; every return arrives in the vehicle frame *of its own firing time*. This moves
+// every return into the vehicle frame at one reference time (the frame's EgoPose), so the scan is one rigid
+// snapshot. Needs the vehicle poses over the rotation (Frame::motion) and a scan already in the vehicle frame (a
+// configured mount); otherwise it leaves the scan alone.
+#pragma once
+
+#include <cstdint>
+
+#include "drivers/common/scan.h"
+#include "pipeline/stages/stage.h"
+
+namespace drivable::pipeline {
+
+// Pose at `time_ns` from the samples: linear in position and in angle between the two samples around it, clamped to
+// the first / last sample. Invalid when count == 0.
+[[nodiscard]] EgoPose motion_pose_at(const MotionSamples& motion, int64_t time_ns) noexcept;
+
+// Fills `motion` with kMotionSamples poses from `pose_at` spread over [start_ns, end_ns]; count 0 when the first is
+// invalid. `pose_at` is any callable int64_t -> EgoPose (a pose provider, poses of a replay).
+template <class PoseAt>
+void sample_motion(PoseAt&& pose_at, int64_t start_ns, int64_t end_ns, MotionSamples& motion) {
+  motion.count = 0;
+  for (int k = 0; k < kMotionSamples; ++k) {
+    const int64_t t = start_ns + (end_ns - start_ns) * k / (kMotionSamples - 1);
+    motion.pose[static_cast<std::size_t>(k)] = pose_at(t);
+    if (!motion.pose[static_cast<std::size_t>(k)].valid) return;
+  }
+  motion.count = kMotionSamples;
+}
+
+// Moves every return of `image` (all layers; x, y, z in the vehicle frame at its firing time start_time_ns +
+// time_offset_ns) into the vehicle frame at reference.time_ns. One transform per column, from the column's first
+// return (the rows of a column fire within microseconds). Returns the columns moved; 0 when motion or reference is
+// invalid.
+int deskew_image(const MotionSamples& motion, const EgoPose& reference, int64_t start_time_ns,
+                 drivers::RangeImage& image) noexcept;
+
+// The stage: deskew_image on the frame when the scan is in the vehicle frame and poses are there.
+class DeskewStage final : public Stage {
+ public:
+  [[nodiscard]] std::string_view name() const noexcept override { return "deskew"; }
+  void process(Frame& frame) noexcept override;
+};
+
+}  // namespace drivable::pipeline
