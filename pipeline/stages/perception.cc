@@ -11,6 +11,7 @@
 #include "pipeline/stages/elevation_map.h"
 #include "pipeline/stages/grid_output.h"
 #include "pipeline/stages/reachable_area.h"
+#include "pipeline/stages/step_filter.h"
 
 namespace drivable::pipeline {
 namespace {
@@ -235,6 +236,7 @@ void RoadStage::reconfigure(const config::PerceptionConfig& p) noexcept {
   distance_factor_ = static_cast<float>(p.distance_smoothness_factor);
   min_component_ = p.min_road_component;
   blind_margin_m_ = static_cast<float>(p.blind_radius_margin_m);
+  fill_params_.height_limit_m = static_cast<float>(p.ground_height_limit_m);
 }
 
 void RoadStage::process(Frame& frame) noexcept {
@@ -246,6 +248,9 @@ void RoadStage::process(Frame& frame) noexcept {
     std::fill(b.road_area.begin(), b.road_area.end(), uint8_t{0});
     return;
   }
+  // Steps that are only the seam of two fills do not block (E11). Before the road labels, which read only the steps
+  // of cells with returns (unchanged), for the grade walk of the road area (E12) and the reachable area.
+  drop_radial_fill_steps(b.ground_g, b.cell_points, grid_, fill_params_, b.step_cell);
   const auto height = static_cast<float>(b.sensor_height_m), tilt = static_cast<float>(b.sensor_tilt_deg);
   distance_thresholds(row_elevation_deg_, cols, height, tilt, distance_factor_, max_distance_m_, s_dth_);
   neighbour_strides(row_elevation_deg_, cols, height, 0.0f, smoothness_.min_neighbour_spacing_m, max_distance_m_,
@@ -275,8 +280,9 @@ void RoadStage::process(Frame& frame) noexcept {
   anchor.radius_m = blind_radius(lowest + tilt, height, blind_margin_m_, max_distance_m_) + kAnchorReachM;
   keep_large_components(candidate_, points, kMaxLinkStepM, rows, cols, min_component_, anchor, parent_, size_,
                         head(b.road_pixel, pixels_of(frame)));
+  const RoadGradeWalk grade_walk{grid_, b.step_cell, b.obstacle_cell, kRoadMaxGrade, 2.5f};
   road_area(points, head(std::as_const(b.road_pixel), pixels_of(frame)), rows, cols, lut_, blind, boundary_,
-            b.road_area, road_labels_);
+            b.road_area, road_labels_, &grade_walk);
 }
 
 // ------------------------------------------------------------------------------------------------------------ reachable

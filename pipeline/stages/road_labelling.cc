@@ -131,9 +131,29 @@ int keep_large_components(std::span<const uint8_t> candidate, const PointsView& 
   return kept;
 }
 
+namespace {
+
+// E12: q goes on from p at a drivable grade with no step or obstacle cell on the line between them.
+bool continues_grade(const RoadGradeWalk& w, float px, float py, float pz, float qx, float qy, float qz) noexcept {
+  if (std::abs(qy) > w.corridor_half_width_m) return false;
+  const float d = std::hypot(qx - px, qy - py);
+  if (std::abs(qz - pz) > std::max(kMaxLinkStepM, w.max_grade * d)) return false;
+  const int n = static_cast<int>(std::ceil(d / (0.5f * w.grid.cell_m)));
+  for (int k = 1; k <= n; ++k) {
+    const float u = static_cast<float>(k) / static_cast<float>(n);
+    const int cell = w.grid.cell_of(px + u * (qx - px), py + u * (qy - py));
+    if (cell < 0) return false;
+    const auto ci = static_cast<std::size_t>(cell);
+    if (w.step_cell[ci] || w.obstacle_cell[ci]) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 void road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
                float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area,
-               std::span<const uint8_t> point_label) noexcept {
+               std::span<const uint8_t> point_label, const RoadGradeWalk* grade) noexcept {
   const auto bins_u = static_cast<std::size_t>(lut.bins);
   const std::span<float> boundary = scratch.first(bins_u);
   const std::span<float> blind = scratch.subspan(bins_u, bins_u);
@@ -144,7 +164,7 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
     std::size_t far = 0;
     bool first = true;
     int skipped = 0;
-    float last_z = 0.0f;
+    float last_x = 0.0f, last_y = 0.0f, last_z = 0.0f;
     for (int r = 0; r < rows; ++r) {
       const std::size_t i = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
       if (!(points.range_m[i] > 0.0f)) continue;
@@ -153,7 +173,11 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
         const auto b = static_cast<std::size_t>(azimuth_bin(points.y[i], points.x[i], lut.bins));
         blind[b] = std::min(blind[b], std::hypot(points.x[i], points.y[i]));
       }
-      if (!road[i]) {
+      if (!road[i] && grade != nullptr && reach2 > 0.0f && !point_label.empty() &&
+          point_label[i] == static_cast<uint8_t>(PointLabel::kGround) &&
+          continues_grade(*grade, last_x, last_y, last_z, points.x[i], points.y[i], points.z[i])) {
+        skipped = 0;
+      } else if (!road[i]) {
         if (skipped < kRoadWalkSkip && reach2 > 0.0f && !point_label.empty() &&
             point_label[i] == static_cast<uint8_t>(PointLabel::kGround) &&
             std::abs(points.z[i] - last_z) <= kMaxLinkStepM) {
@@ -164,7 +188,7 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
       }
       if (skipped > 0 && std::abs(points.z[i] - last_z) > kMaxLinkStepM) break;
       skipped = 0;
-      last_z = points.z[i];
+      last_x = points.x[i], last_y = points.y[i], last_z = points.z[i];
       const float d2 = points.x[i] * points.x[i] + points.y[i] * points.y[i];
       if (d2 > reach2) {
         reach2 = d2;

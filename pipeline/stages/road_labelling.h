@@ -66,10 +66,23 @@ int keep_large_components(std::span<const uint8_t> candidate, const PointsView& 
 // Extension (docs/perception.md, E8): with `point_label` given, the walk steps over up to kRoadWalkSkip returns in a
 // row that are ground (PointLabel::kGround) but not road, when the next road point is within kMaxLinkStepM of the
 // height of the last one: one point that misses Eq. 8 or 9 no longer ends the road there.
+// Extension E12 (docs/perception.md): with `grade` given too, after the first road point the walk also goes on over
+// ground points that are not road, while each rises or falls from the last walk point by at most
+// max(kMaxLinkStepM, grade->max_grade x their horizontal distance) and no step or obstacle cell lies on the straight
+// line between them, and the point lies in the corridor ahead of or behind the vehicle: the road going on up or down
+// a grade, where the rings are metres apart and the range-map links of E3 break. Off the corridor two sparse rings
+// cannot tell a grade from a kerb the rings cross at a shallow angle (the sidewalk beyond), so there it stops.
+inline constexpr float kRoadMaxGrade = 0.2f;  // 11 degrees: what a road vehicle climbs
+struct RoadGradeWalk {
+  GridShape grid;
+  std::span<const uint8_t> step_cell, obstacle_cell;
+  float max_grade = 0.2f;
+  float corridor_half_width_m = 2.5f;  // only points with |y| within this (the vehicle's path ahead and behind)
+};
 inline constexpr int kRoadGapBins = 3;
 inline constexpr int kRoadWalkSkip = 2;
 void road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
                float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area,
-               std::span<const uint8_t> point_label = {}) noexcept;
+               std::span<const uint8_t> point_label = {}, const RoadGradeWalk* grade = nullptr) noexcept;
 
 }  // namespace drivable::pipeline

@@ -337,5 +337,45 @@ TEST(RoadLabelling, RoadAreaStepsOverShortRunsOfGroundThatIsNotRoad) {
   EXPECT_EQ(at(0, 3.0f), 0);
 }
 
+TEST(RoadLabelling, RoadAreaGoesOnUpAGradeInTheCorridorUntilAStep) {
+  // One column straight ahead (x, y = 0): road at 2 and 4 m (z 0), then ground, not road, climbing 15 %: 6 m (0.3),
+  // 8 m (0.6), 10 m (0.9) -> the walk reaches 10 m. Same with a step cell at 9 m: it ends at 8 m. Same with the
+  // last point 0.9 m above the one before (a wall foot, steeper than the 20 % grade): it ends at 8 m.
+  const GridShape g{120, 60, 0.2f, 10, 30};
+  PolarLut lut;
+  lut.build(g, 36);
+  std::vector<float> scratch(72);
+  std::vector<uint8_t> area(g.cells()), step(g.cells(), 0), obstacle(g.cells(), 0);
+  const RoadGradeWalk walk{g, step, obstacle, kRoadMaxGrade, 2.5f};
+  constexpr auto kG = static_cast<uint8_t>(PointLabel::kGround);
+  const std::vector<uint8_t> road{1, 1, 0, 0, 0}, label(5, kG);
+  const auto reach = [&](const Cloud& c) {
+    road_area(c.view(), road, 5, 1, lut, 1.0f, scratch, area, label, &walk);
+    float far = 0.0f;
+    for (float x = 0.1f; x < 20.0f; x += 0.2f)
+      if (area[static_cast<std::size_t>(g.cell_of(x, 0.1f))]) far = x;
+    return far;
+  };
+  Cloud grade;
+  for (const auto& [x, z] : {std::pair{2.0f, 0.0f}, {4.0f, 0.0f}, {6.0f, 0.3f}, {8.0f, 0.6f}, {10.0f, 0.9f}})
+    grade.add(x, 0.0f, z);
+  EXPECT_NEAR(reach(grade), 10.0f, 0.25f);
+  step[static_cast<std::size_t>(g.cell_of(9.0f, 0.0f))] = 1;
+  EXPECT_NEAR(reach(grade), 8.0f, 0.25f);
+  step.assign(g.cells(), 0);
+  Cloud wall;
+  for (const auto& [x, z] : {std::pair{2.0f, 0.0f}, {4.0f, 0.0f}, {6.0f, 0.3f}, {8.0f, 0.6f}, {10.0f, 1.5f}})
+    wall.add(x, 0.0f, z);
+  EXPECT_NEAR(reach(wall), 8.0f, 0.25f);
+  // Without the grade walk the road ends with the road points (4 m); off the corridor the grade walk stops too.
+  road_area(grade.view(), road, 5, 1, lut, 1.0f, scratch, area, label);
+  EXPECT_EQ(area[static_cast<std::size_t>(g.cell_of(6.0f, 0.0f))], 0);
+  Cloud aside;
+  for (const auto& [x, z] : {std::pair{2.0f, 0.0f}, {4.0f, 0.0f}, {6.0f, 0.3f}, {8.0f, 0.6f}, {10.0f, 0.9f}})
+    aside.add(x, 3.0f + 0.1f * x, z);
+  road_area(aside.view(), road, 5, 1, lut, 1.0f, scratch, area, label, &walk);
+  EXPECT_EQ(area[static_cast<std::size_t>(g.cell_of(5.8f, 3.58f))], 0);
+}
+
 }  // namespace
 }  // namespace drivable::pipeline

@@ -1,0 +1,36 @@
+#include "pipeline/stages/step_filter.h"
+
+#include <cmath>
+#include <cstdlib>
+
+namespace drivable::pipeline {
+
+int drop_radial_fill_steps(std::span<const float> g, std::span<const uint16_t> cell_points, const GridShape& grid,
+                           const GroundModelParams& params, std::span<uint8_t> step_cell) noexcept {
+  // Thresholds in the grey units of G (Eq. 5).
+  const float step1 = params.max_step_m * 255.0f / params.height_limit_m;
+  const float step2 = params.max_step2_m * 255.0f / params.height_limit_m;
+  const auto at = [&](int r, int c) {
+    return grid.contains(r, c) ? g[static_cast<std::size_t>(grid.index(r, c))] : 0.0f;
+  };
+  const auto steps = [](float a, float b, float limit) { return a > 0.0f && b > 0.0f && std::abs(a - b) > limit; };
+  int cleared = 0;
+  for (int r = 0; r < grid.rows; ++r) {
+    const int dx = std::abs(r - grid.vehicle_row);
+    for (int c = 0; c < grid.cols; ++c) {
+      const auto i = static_cast<std::size_t>(grid.index(r, c));
+      if (!step_cell[i] || cell_points[i] != 0) continue;
+      const bool ahead = dx >= std::abs(c - grid.vehicle_col);
+      const int tr = ahead ? 0 : 1, tc = ahead ? 1 : 0;
+      const float h = g[i];
+      if (steps(h, at(r - tr, c - tc), step1) || steps(h, at(r + tr, c + tc), step1) ||
+          steps(h, at(r - 2 * tr, c - 2 * tc), step2) || steps(h, at(r + 2 * tr, c + 2 * tc), step2))
+        continue;
+      step_cell[i] = 0;
+      ++cleared;
+    }
+  }
+  return cleared;
+}
+
+}  // namespace drivable::pipeline
