@@ -44,35 +44,47 @@ EgoPose motion_pose_at(const MotionSamples& motion, int64_t time_ns) noexcept {
 }
 
 int deskew_image(const MotionSamples& motion, const EgoPose& reference, int64_t start_time_ns,
-                 drivers::RangeImage& image) noexcept {
-  if (motion.count <= 0 || !reference.valid) return 0;
+                 drivers::RangeImage& image, std::span<ColumnMotion> columns) noexcept {
+  if (motion.count <= 0 || !reference.valid || columns.size() < static_cast<std::size_t>(image.cols)) return 0;
   const Eigen::Isometry3d to_reference = to_matrix(reference).inverse();
-  const int rows = image.rows, cols = image.cols, layers = image.layers;
+  const auto rows = static_cast<std::size_t>(image.rows), cols = static_cast<std::size_t>(image.cols);
+  const std::size_t planes = rows * static_cast<std::size_t>(image.layers);
+  // Row order everywhere: the image is row-major, a column walk would miss the cache on every pixel.
+  for (std::size_t c = 0; c < cols; ++c) columns[c].has_return = false;
   int moved = 0;
-  for (int c = 0; c < cols; ++c) {
-    int first = -1;
-    for (int l = 0; l < layers && first < 0; ++l)
-      for (int r = 0; r < rows; ++r)
-        if (image.has_return(image.index(l, r, c))) {
-          first = image.index(l, r, c);
-          break;
-        }
-    if (first < 0) continue;
-    const int64_t t = start_time_ns + static_cast<int64_t>(image.time_offset_ns[static_cast<std::size_t>(first)]);
-    const Eigen::Isometry3f m = (to_reference * to_matrix(motion_pose_at(motion, t))).cast<float>();
-    for (int l = 0; l < layers; ++l)
-      for (int r = 0; r < rows; ++r) {
-        const auto i = static_cast<std::size_t>(image.index(l, r, c));
-        if (!(image.range_m[i] > 0.0f)) continue;
-        const Eigen::Vector3f p = m * Eigen::Vector3f(image.x[i], image.y[i], image.z[i]);
-        image.x[i] = p.x();
-        image.y[i] = p.y();
-        image.z[i] = p.z();
+  for (std::size_t r = 0; r < planes && moved < image.cols; ++r) {
+    const std::size_t base = r * cols;
+    for (std::size_t c = 0; c < cols; ++c) {
+      if (columns[c].has_return || !(image.range_m[base + c] > 0.0f)) continue;
+      const int64_t t = start_time_ns + static_cast<int64_t>(image.time_offset_ns[base + c]);
+      const Eigen::Isometry3d m = to_reference * to_matrix(motion_pose_at(motion, t));
+      auto& out = columns[c].m;
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) out[static_cast<std::size_t>(3 * i + j)] = static_cast<float>(m.linear()(i, j));
+        out[static_cast<std::size_t>(9 + i)] = static_cast<float>(m.translation()(i));
       }
-    ++moved;
+      columns[c].has_return = true;
+      ++moved;
+    }
+  }
+  for (std::size_t r = 0; r < planes; ++r) {
+    float* x = &image.x[r * cols];
+    float* y = &image.y[r * cols];
+    float* z = &image.z[r * cols];
+    const float* range = &image.range_m[r * cols];
+    for (std::size_t c = 0; c < cols; ++c) {
+      if (!(range[c] > 0.0f)) continue;
+      const auto& m = columns[c].m;
+      const float px = x[c], py = y[c], pz = z[c];
+      x[c] = m[0] * px + m[1] * py + m[2] * pz + m[9];
+      y[c] = m[3] * px + m[4] * py + m[5] * pz + m[10];
+      z[c] = m[6] * px + m[7] * py + m[8] * pz + m[11];
+    }
   }
   return moved;
 }
+
+DeskewStage::DeskewStage(int image_cols) : columns_(static_cast<std::size_t>(std::max(image_cols, 0))) {}
 
 void DeskewStage::process(Frame& frame) noexcept {
   auto& b = frame.perception;
@@ -83,7 +95,7 @@ void DeskewStage::process(Frame& frame) noexcept {
   std::copy_n(image.x.begin(), n, b.skewed_x.begin());
   std::copy_n(image.y.begin(), n, b.skewed_y.begin());
   std::copy_n(image.z.begin(), n, b.skewed_z.begin());
-  b.deskewed = deskew_image(frame.motion, frame.pose, frame.scan.start_time_ns, image) > 0;
+  b.deskewed = deskew_image(frame.motion, frame.pose, frame.scan.start_time_ns, image, columns_) > 0;
 }
 
 }  // namespace drivable::pipeline

@@ -5,7 +5,10 @@
 // configured mount); otherwise it leaves the scan alone.
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <span>
+#include <vector>
 
 #include "drivers/common/scan.h"
 #include "pipeline/stages/stage.h"
@@ -29,18 +32,29 @@ void sample_motion(PoseAt&& pose_at, int64_t start_ns, int64_t end_ns, MotionSam
   motion.count = kMotionSamples;
 }
 
+// Per-column scratch of deskew_image: the rigid motion (row-major 3 x 3 rotation, then translation) and whether the
+// column has a return.
+struct ColumnMotion {
+  std::array<float, 12> m{};
+  bool has_return = false;
+};
+
 // Moves every return of `image` (all layers; x, y, z in the vehicle frame at its firing time start_time_ns +
 // time_offset_ns) into the vehicle frame at reference.time_ns. One transform per column, from the column's first
-// return (the rows of a column fire within microseconds). Returns the columns moved; 0 when motion or reference is
-// invalid.
+// return in row order (the rows of a column fire within microseconds). `columns` has image.cols entries. Returns
+// the columns moved; 0 when motion or reference is invalid.
 int deskew_image(const MotionSamples& motion, const EgoPose& reference, int64_t start_time_ns,
-                 drivers::RangeImage& image) noexcept;
+                 drivers::RangeImage& image, std::span<ColumnMotion> columns) noexcept;
 
 // The stage: deskew_image on the frame when the scan is in the vehicle frame and poses are there.
 class DeskewStage final : public Stage {
  public:
+  explicit DeskewStage(int image_cols);
   [[nodiscard]] std::string_view name() const noexcept override { return "deskew"; }
   void process(Frame& frame) noexcept override;
+
+ private:
+  std::vector<ColumnMotion> columns_;
 };
 
 }  // namespace drivable::pipeline

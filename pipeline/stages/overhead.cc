@@ -5,23 +5,25 @@
 
 namespace drivable::pipeline {
 
-int drop_overhead_cells(const GridShape& grid, float clearance_m, std::span<int32_t> pixel_cell,
-                        const CellStats& stats, std::span<float> block_min) noexcept {
+int drop_overhead_cells(const GridShape& grid, float clearance_m, const PointsView& points,
+                        std::span<int32_t> pixel_cell, const CellStats& stats, std::span<float> block_min) noexcept {
   constexpr int kB = kOverheadBlockCells;
   constexpr float kInf = std::numeric_limits<float>::infinity();
   const int brows = (grid.rows + kB - 1) / kB, bcols = (grid.cols + kB - 1) / kB;
-  std::fill(block_min.begin(), block_min.end(), kInf);
-  for (int r = 0; r < grid.rows; ++r) {
-    const float* row = &stats.min_z[static_cast<std::size_t>(r) * static_cast<std::size_t>(grid.cols)];
-    float* blocks = &block_min[static_cast<std::size_t>(r / kB) * static_cast<std::size_t>(bcols)];
-    for (int bc = 0; bc < bcols; ++bc) {
-      const int c1 = std::min(grid.cols, (bc + 1) * kB);
-      float m = blocks[bc];
-      for (int c = bc * kB; c < c1; ++c) m = std::min(m, row[c]);
-      blocks[bc] = m;
-    }
-  }
   const auto nblocks = static_cast<std::size_t>(brows) * static_cast<std::size_t>(bcols);
+  const auto cols = static_cast<std::size_t>(grid.cols);
+  const auto block_of = [&](std::size_t cell) {  // one division: the rest are shifts (kB is a power of two)
+    const std::size_t r = cell / cols;
+    return (r / kB) * static_cast<std::size_t>(bcols) + (cell - r * cols) / kB;
+  };
+  // Per pixel, not per cell: a scan touches a few percent of the 375 000 cells.
+  std::fill(block_min.begin(), block_min.begin() + static_cast<std::ptrdiff_t>(nblocks), kInf);
+  const std::size_t n = pixel_cell.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (pixel_cell[i] < 0) continue;
+    float& m = block_min[block_of(static_cast<std::size_t>(pixel_cell[i]))];
+    m = std::min(m, points.z[i]);
+  }
   const std::span<float> floor = block_min.subspan(nblocks, nblocks);
   for (int br = 0; br < brows; ++br)
     for (int bc = 0; bc < bcols; ++bc) {
@@ -32,22 +34,17 @@ int drop_overhead_cells(const GridShape& grid, float clearance_m, std::span<int3
                                     static_cast<std::size_t>(cc)]);
       floor[static_cast<std::size_t>(br) * static_cast<std::size_t>(bcols) + static_cast<std::size_t>(bc)] = m;
     }
+  // Once a cell is dropped its min_z is +inf, so its later pixels meet the test too: one pass decides per cell.
   int dropped = 0;
-  for (int r = 0; r < grid.rows; ++r) {
-    const float* fl = &floor[static_cast<std::size_t>(r / kB) * static_cast<std::size_t>(bcols)];
-    for (int c = 0; c < grid.cols; ++c) {
-      const auto cell = static_cast<std::size_t>(r) * static_cast<std::size_t>(grid.cols) + static_cast<std::size_t>(c);
-      if (stats.points[cell] == 0 || !(stats.min_z[cell] - fl[c / kB] > clearance_m)) continue;
-      stats.min_z[cell] = kInf;
-      stats.max_z[cell] = -kInf;
-      stats.points[cell] = 0;
-      ++dropped;
-    }
-  }
-  if (dropped == 0) return 0;
-  // A cell with points never has points == 0 after project_points, so 0 marks exactly the dropped cells.
-  for (int32_t& cell : pixel_cell) {
-    if (cell >= 0 && stats.points[static_cast<std::size_t>(cell)] == 0) cell = -1;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (pixel_cell[i] < 0) continue;
+    const auto cell = static_cast<std::size_t>(pixel_cell[i]);
+    if (!(stats.min_z[cell] - floor[block_of(cell)] > clearance_m)) continue;
+    if (stats.points[cell] != 0) ++dropped;
+    stats.min_z[cell] = kInf;
+    stats.max_z[cell] = -kInf;
+    stats.points[cell] = 0;
+    pixel_cell[i] = -1;
   }
   return dropped;
 }

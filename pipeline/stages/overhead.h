@@ -12,7 +12,7 @@
 namespace drivable::pipeline {
 
 // Side of the square blocks drop_overhead_cells compares a cell with (cells; 8 x 0.2 m = 1.6 m).
-inline constexpr int kOverheadBlockCells = 8;
+inline constexpr int kOverheadBlockCells = 8;  // a power of two
 [[nodiscard]] constexpr std::size_t overhead_blocks(const GridShape& grid) noexcept {
   return static_cast<std::size_t>((grid.rows + kOverheadBlockCells - 1) / kOverheadBlockCells) *
          static_cast<std::size_t>((grid.cols + kOverheadBlockCells - 1) / kOverheadBlockCells);
@@ -23,8 +23,8 @@ inline constexpr int kOverheadBlockCells = 8;
 // structure the vehicle passes under (the underside of a gantry, a canopy) and no ground: its statistics are reset to
 // empty and its points leave the map (pixel_cell = -1; the ground stage labels them from their range-map column).
 // `block_min` is scratch of 2 * overhead_blocks(grid) entries. Returns the cells dropped.
-int drop_overhead_cells(const GridShape& grid, float clearance_m, std::span<int32_t> pixel_cell,
-                        const CellStats& stats, std::span<float> block_min) noexcept;
+int drop_overhead_cells(const GridShape& grid, float clearance_m, const PointsView& points,
+                        std::span<int32_t> pixel_cell, const CellStats& stats, std::span<float> block_min) noexcept;
 
 // Recomputes stats.max_z of every cell that has points from its points no higher than min_z + clearance_m, so the
 // Max-Min spread sees only what the vehicle could hit. Returns the overhead points left out.

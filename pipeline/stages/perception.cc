@@ -161,7 +161,8 @@ void ElevationStage::process(Frame& frame) noexcept {
   const CellStats stats{b.cell_min_z, b.cell_max_z, b.cell_points};
   const PointsView points = perception_points(frame);
   project_points(points, b.grid, head(b.pixel_cell, pixels_of(frame)), stats);
-  drop_overhead_cells(b.grid, overhead_clearance_m_, head(b.pixel_cell, pixels_of(frame)), stats, b.overhead_scratch);
+  drop_overhead_cells(b.grid, overhead_clearance_m_, points, head(b.pixel_cell, pixels_of(frame)), stats,
+                      b.overhead_scratch);
   clip_overhead_spread(points, head(std::as_const(b.pixel_cell), pixels_of(frame)), overhead_clearance_m_, stats);
   classify_cells(stats, obstacle_spread_m_, b.cell_state);
 }
@@ -307,13 +308,20 @@ void ReachableStage::reconfigure(const config::PerceptionConfig& p) noexcept {
 void ReachableStage::process(Frame& frame) noexcept {
   auto& b = frame.perception;
   // Step 1: mask from the ground cells.
-  for (std::size_t c = 0; c < grid_.cells(); ++c) b.reach_mask[c] = b.cell_state[c] == static_cast<uint8_t>(CellState::kGround) ? 1 : 0;
+  // Raw pointers: through the vectors, every byte store could alias the vectors' own pointers and the loops would
+  // not vectorise.
+  const std::size_t cells = grid_.cells();
+  uint8_t* mask = b.reach_mask.data();
+  const uint8_t* state = b.cell_state.data();
+  for (std::size_t c = 0; c < cells; ++c) mask[c] = state[c] == static_cast<uint8_t>(CellState::kGround) ? 1 : 0;
   downsample_any(b.reach_mask, grid_, ground_, half_);
   line_mask(ground_, lut_, boundary_, mask_);
   close_mask(mask_, half_.rows, half_.cols, scratch_);
   // Step 2: obstacles clustered and closed.
   // Obstacles for reachability: obstacle cells and steps (kerbs).
-  for (std::size_t c = 0; c < grid_.cells(); ++c) b.reach_mask[c] = (b.obstacle_cell[c] | b.step_cell[c]) ? 1 : 0;
+  const uint8_t* obstacle = b.obstacle_cell.data();
+  const uint8_t* step = b.step_cell.data();
+  for (std::size_t c = 0; c < cells; ++c) mask[c] = (obstacle[c] | step[c]) ? 1 : 0;
   downsample_any(b.reach_mask, grid_, obstacle_, half_);
   close_obstacles(obstacle_, half_, std::span<const std::pair<int, int>>(offsets_.data(), offset_count_), visited_,
                   queue_, closed_);
@@ -386,7 +394,7 @@ void GridStage::process(Frame& frame) noexcept { write_output_grid(frame.percept
 
 StageList make_perception_stages(const config::Config& config, const drivers::ImageGeometry& geometry) {
   StageList stages;
-  stages.push_back(std::make_unique<DeskewStage>());
+  stages.push_back(std::make_unique<DeskewStage>(geometry.cols));
   stages.push_back(std::make_unique<MountStage>(config, geometry));
   stages.push_back(std::make_unique<ElevationStage>(config));
   stages.push_back(std::make_unique<GroundStage>(config, geometry));

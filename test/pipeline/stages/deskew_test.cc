@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <vector>
 
 #include "pipeline/stages/deskew.h"
 
@@ -87,7 +88,8 @@ TEST(Deskew, ReturnsOfOneWorldPointMeetAfterDeskew) {
 
   MotionSamples m;
   sample_motion([](int64_t t) { return vehicle_at(t); }, t0, t0 + 100'000'000, m);
-  EXPECT_EQ(deskew_image(m, vehicle_at(t0), t0, image), 8);
+  std::vector<ColumnMotion> columns(8);
+  EXPECT_EQ(deskew_image(m, vehicle_at(t0), t0, image, columns), 8);
   const Eigen::Vector3d expected = matrix(vehicle_at(t0)).inverse() * world;
   for (int c = 0; c < 8; ++c) {
     const auto i = static_cast<std::size_t>(image.index(0, 1, c));
@@ -110,7 +112,7 @@ TEST(Deskew, TheStageMovesOnlyVehicleFrameScansWithPosesAndKeepsTheDeliveredCopy
   }
   sample_motion([](int64_t t) { return vehicle_at(t); }, 0, 100'000'000, f.motion);
   f.pose = vehicle_at(0);
-  DeskewStage stage;
+  DeskewStage stage(4);
   f.scan.frame = drivers::ScanFrame::kSensor;
   stage.process(f);
   EXPECT_FALSE(f.perception.deskewed);

@@ -60,17 +60,19 @@ TEST(Overhead, CellsHighAboveTheLowestCellAroundThemLeaveTheMap) {
   std::vector<float> min_z(g.cells(), kInf), max_z(g.cells(), -kInf);
   std::vector<uint16_t> count(g.cells(), 0);
   std::vector<int32_t> pixel_cell;
+  Points p;
   const auto put = [&](int r, int c, float z) {
     const auto i = static_cast<std::size_t>(g.index(r, c));
     min_z[i] = std::min(min_z[i], z), max_z[i] = std::max(max_z[i], z), ++count[i];
     pixel_cell.push_back(static_cast<int32_t>(i));
+    p.add(z);
   };
   for (int r = 0; r < 10; ++r) put(r, 20, 0.0f);
   put(12, 20, 1.5f);
   for (int r = 14; r < 18; ++r) put(r, 20, 3.2f);  // 14-15 in block 1 (with the road), 16-17 in block 2
   for (int r = 36; r < 40; ++r) put(r, 20, 3.2f);
   std::vector<float> scratch(2 * overhead_blocks(g));
-  EXPECT_EQ(drop_overhead_cells(g, 2.5f, pixel_cell, CellStats{min_z, max_z, count}, scratch), 4);
+  EXPECT_EQ(drop_overhead_cells(g, 2.5f, p.view(), pixel_cell, CellStats{min_z, max_z, count}, scratch), 4);
   const auto cell = [&](int r) { return static_cast<std::size_t>(g.index(r, 20)); };
   for (int r : {14, 15, 16, 17}) {
     EXPECT_EQ(count[cell(r)], 0) << r;

@@ -5,9 +5,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <memory>
+#include <string_view>
 #include <vector>
 
+#include "pipeline/stages/deskew.h"
 #include "pipeline/stages/perception.h"
 #include "test/pipeline/stages/synthetic_scene.h"
 
@@ -37,9 +40,15 @@ Setup& vehicle_setup() {
   return s;
 }
 
-void run_stage(benchmark::State& state, int index) {
+Stage& stage_named(StageList& stages, std::string_view name) {
+  for (auto& st : stages)
+    if (st->name() == name) return *st;
+  std::abort();  // a stage this benchmark names is not in the chain
+}
+
+void run_stage(benchmark::State& state, std::string_view name) {
   Setup& s = vehicle_setup();
-  Stage& stage = *s.stages[static_cast<std::size_t>(index)];
+  Stage& stage = stage_named(s.stages, name);
   for (auto _ : state) {
     stage.process(s.scene->frame);
     benchmark::ClobberMemory();
@@ -47,17 +56,42 @@ void run_stage(benchmark::State& state, int index) {
   state.SetLabel(std::string(stage.name()));
 }
 
-void BM_Mount(benchmark::State& st) { run_stage(st, 0); }
-void BM_Elevation(benchmark::State& st) { run_stage(st, 1); }
-void BM_Ground(benchmark::State& st) { run_stage(st, 2); }
-void BM_Road(benchmark::State& st) { run_stage(st, 3); }
-void BM_Reachable(benchmark::State& st) { run_stage(st, 4); }
-void BM_Fusion(benchmark::State& st) { run_stage(st, 5); }
-void BM_Grid(benchmark::State& st) { run_stage(st, 6); }
+void BM_Mount(benchmark::State& st) { run_stage(st, "mount"); }
+void BM_Elevation(benchmark::State& st) { run_stage(st, "elevation"); }
+void BM_Ground(benchmark::State& st) { run_stage(st, "ground"); }
+void BM_Road(benchmark::State& st) { run_stage(st, "road"); }
+void BM_Reachable(benchmark::State& st) { run_stage(st, "reachable"); }
+void BM_Fusion(benchmark::State& st) { run_stage(st, "fusion"); }
+void BM_Grid(benchmark::State& st) { run_stage(st, "grid"); }
+
+// Motion compensation of the whole scan (the synthetic frame has no poses, so the chain's deskew stage is idle):
+// a vehicle at 10 m/s yawing 0.3 rad/s over the 0.1 s rotation; the image is restored outside the timing.
+void BM_Deskew(benchmark::State& state) {
+  Setup& s = vehicle_setup();
+  const drivers::RangeImage pristine = s.scene->frame.scan.image;
+  drivers::RangeImage image = pristine;
+  MotionSamples motion;
+  std::vector<ColumnMotion> columns(static_cast<std::size_t>(image.cols));
+  sample_motion(
+      [](int64_t t) {
+        const double sec = static_cast<double>(t) * 1e-9;
+        return EgoPose{t, 10.0 * sec, 0.0, 0.0, 0.0, 0.0, 0.3 * sec, true};
+      },
+      0, 100'000'000, motion);
+  for (auto _ : state) {
+    deskew_image(motion, motion.pose[0], 0, image, columns);
+    benchmark::ClobberMemory();
+    state.PauseTiming();
+    std::copy(pristine.x.begin(), pristine.x.end(), image.x.begin());
+    std::copy(pristine.y.begin(), pristine.y.end(), image.y.begin());
+    std::copy(pristine.z.begin(), pristine.z.end(), image.z.begin());
+    state.ResumeTiming();
+  }
+}
 
 void BM_MountEstimateAndLevel(benchmark::State& state) {
   static Setup s(false);
-  Stage& stage = *s.stages[0];
+  Stage& stage = stage_named(s.stages, "mount");
   for (auto _ : state) {
     stage.process(s.scene->frame);
     benchmark::ClobberMemory();
@@ -84,6 +118,7 @@ void BM_WholeChain(benchmark::State& state) {
   }
 }
 
+BENCHMARK(BM_Deskew)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Mount)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MountEstimateAndLevel)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Elevation)->Unit(benchmark::kMillisecond);
