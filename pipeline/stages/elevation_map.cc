@@ -9,23 +9,63 @@
 
 namespace drivable::pipeline {
 
+namespace {
+
+#if defined(__SSE2__)
+// GridShape::cell_of for four points, or -1 where a point has no return (range_m > 0 fails). The quotients are the
+// scalar ones (IEEE division); floor is truncation corrected by one below zero, exact for |q| < 2^30, and points
+// beyond that are outside any grid (as in the scalar path).
+__m128i cells_of4(const GridShape& grid, __m128 x, __m128 y, __m128 range) noexcept {
+  const __m128 cell_m = _mm_set1_ps(grid.cell_m), limit = _mm_set1_ps(1073741824.0f);
+  const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7FFFFFFF));
+  const auto floor_of = [&](__m128 q, __m128& in_range) noexcept {
+    const __m128i t = _mm_cvttps_epi32(q);
+    in_range = _mm_and_ps(in_range, _mm_cmplt_ps(_mm_and_ps(q, abs_mask), limit));  // false for NaN too
+    return _mm_add_epi32(t, _mm_castps_si128(_mm_cmpgt_ps(_mm_cvtepi32_ps(t), q)));  // -1 where t > q
+  };
+  __m128 ok = _mm_cmpgt_ps(range, _mm_setzero_ps());
+  const __m128i r = _mm_add_epi32(floor_of(_mm_div_ps(x, cell_m), ok), _mm_set1_epi32(grid.vehicle_row));
+  const __m128i c = _mm_add_epi32(floor_of(_mm_div_ps(y, cell_m), ok), _mm_set1_epi32(grid.vehicle_col));
+  const __m128i minus_one = _mm_set1_epi32(-1);
+  const __m128i inside = _mm_and_si128(
+      _mm_and_si128(_mm_cmpgt_epi32(r, minus_one), _mm_cmplt_epi32(r, _mm_set1_epi32(grid.rows))),
+      _mm_and_si128(_mm_cmpgt_epi32(c, minus_one), _mm_cmplt_epi32(c, _mm_set1_epi32(grid.cols))));
+  // r * cols in 32 bits (SSE2 has no 32-bit multiply-low): even and odd lanes through the 64-bit products.
+  const __m128i cols = _mm_set1_epi32(grid.cols);
+  const __m128i even = _mm_mul_epu32(r, cols), odd = _mm_mul_epu32(_mm_srli_epi64(r, 32), cols);
+  const __m128i row_start = _mm_unpacklo_epi32(_mm_shuffle_epi32(even, _MM_SHUFFLE(0, 0, 2, 0)),
+                                               _mm_shuffle_epi32(odd, _MM_SHUFFLE(0, 0, 2, 0)));
+  const __m128i index = _mm_add_epi32(row_start, c);
+  const __m128i keep = _mm_and_si128(inside, _mm_castps_si128(ok));
+  return _mm_or_si128(_mm_and_si128(keep, index), _mm_andnot_si128(keep, minus_one));
+}
+#endif
+
+}  // namespace
+
 int project_points(const PointsView& points, const GridShape& grid, std::span<int32_t> pixel_cell,
                    const CellStats& stats) noexcept {
   std::fill(stats.min_z.begin(), stats.min_z.end(), std::numeric_limits<float>::infinity());
   std::fill(stats.max_z.begin(), stats.max_z.end(), -std::numeric_limits<float>::infinity());
   std::fill(stats.points.begin(), stats.points.end(), uint16_t{0});
-  int inside = 0;
   const std::size_t n = points.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!(points.range_m[i] > 0.0f)) {
-      pixel_cell[i] = -1;
-      continue;
-    }
-    const int cell = grid.cell_of(points.x[i], points.y[i]);
-    pixel_cell[i] = cell;
+  // First the cell of every pixel (sequential, four at a time), then the scatter into the cells: the scatter loop
+  // is then short, so more of its cache misses overlap.
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  for (; i + 4 <= n; i += 4) {
+    const __m128i cells = cells_of4(grid, _mm_loadu_ps(points.x.data() + i), _mm_loadu_ps(points.y.data() + i),
+                                    _mm_loadu_ps(points.range_m.data() + i));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(pixel_cell.data() + i), cells);
+  }
+#endif
+  for (; i < n; ++i) pixel_cell[i] = points.range_m[i] > 0.0f ? grid.cell_of(points.x[i], points.y[i]) : -1;
+  int inside = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const int cell = pixel_cell[k];
     if (cell < 0) continue;
     const auto c = static_cast<std::size_t>(cell);
-    const float z = points.z[i];
+    const float z = points.z[k];
     stats.min_z[c] = std::min(stats.min_z[c], z);
     stats.max_z[c] = std::max(stats.max_z[c], z);
     if (stats.points[c] != std::numeric_limits<uint16_t>::max()) ++stats.points[c];

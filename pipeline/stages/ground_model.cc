@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 
 #if defined(__SSE2__)
@@ -59,6 +60,39 @@ void init_reference(const PointsView& points, std::span<const int32_t> pixel_cel
   for (; c < cells; ++c) finish(c);
 }
 
+std::size_t init_reference_touched(const PointsView& points, std::span<const int32_t> pixel_cell,
+                                   std::span<const uint8_t> cell_state, std::span<const float> cell_min_z,
+                                   const GroundModelParams& params, std::span<uint16_t> low_count, std::span<float> g,
+                                   std::span<int32_t> touched, std::size_t previous) noexcept {
+  for (std::size_t k = 0; k < std::min(previous, touched.size()); ++k) {
+    const auto c = static_cast<std::size_t>(touched[k]);
+    g[c] = 0.0f;
+    low_count[c] = 0;
+  }
+  std::size_t count = 0;
+  const std::size_t n = pixel_cell.size();
+  // As in init_reference: g holds the sum of the low points (in point order, so the same rounding) until the finish.
+  for (std::size_t i = 0; i < n; ++i) {
+    const int32_t cell = pixel_cell[i];
+    if (cell < 0) continue;
+    const auto c = static_cast<std::size_t>(cell);
+    if (cell_state[c] != static_cast<uint8_t>(CellState::kGround)) continue;
+    const float z = points.z[i];
+    if (z - cell_min_z[c] < params.low_band_m) {
+      if (low_count[c] == 0 && count < touched.size()) touched[count++] = cell;
+      g[c] += z;
+      saturating_increment(low_count[c]);
+    }
+  }
+  const float h = params.height_limit_m;
+  for (std::size_t k = 0; k < count; ++k) {
+    const auto c = static_cast<std::size_t>(touched[k]);
+    const float value = g_from_height(g[c] / static_cast<float>(low_count[c]), h);
+    g[c] = (value > 0.0f && value <= 255.0f) ? value : 0.0f;
+  }
+  return count;
+}
+
 namespace {
 
 constexpr float kUnknownAsInf = std::numeric_limits<float>::infinity();
@@ -97,6 +131,16 @@ void fill_unknown(const float* __restrict in, int cols, float* __restrict out) n
   for (int c = 0; c < cols; ++c) out[c] = in[c] != 0.0f ? in[c] : (out[c] < kUnknownAsInf ? out[c] : 0.0f);
 }
 
+// The column pass and fill_unknown of a row with all five window rows inside the grid, in one loop.
+void min5_fill(const float* __restrict a, const float* __restrict b, const float* __restrict c,
+               const float* __restrict d, const float* __restrict e, const float* __restrict in, int cols,
+               float* __restrict out) noexcept {
+  for (int k = 0; k < cols; ++k) {
+    const float m = std::min(std::min(std::min(a[k], b[k]), std::min(c[k], d[k])), e[k]);
+    out[k] = in[k] != 0.0f ? in[k] : (m < kUnknownAsInf ? m : 0.0f);
+  }
+}
+
 }  // namespace
 
 void dilate_unknown(std::span<const float> src, int rows, int cols, std::span<float> scratch,
@@ -118,6 +162,11 @@ void dilate_unknown(std::span<const float> src, int rows, int cols, std::span<fl
     if (r + kRadius < rows) row_minimum(r + kRadius);
     const int lo = std::max(0, r - kRadius), hi = std::min(rows - 1, r + kRadius);
     float* out = row_of(dst, r);
+    const float* in = src.data() + static_cast<std::size_t>(r) * ucols;
+    if (hi - lo + 1 == kRing) {
+      min5_fill(ring(lo), ring(lo + 1), ring(lo + 2), ring(lo + 3), ring(lo + 4), in, cols, out);
+      continue;
+    }
     copy_row(ring(lo), cols, out);
     for (int k = lo + 1; k <= hi; ++k) min_into(ring(k), cols, out);
     fill_unknown(src.data() + static_cast<std::size_t>(r) * ucols, cols, out);
@@ -207,14 +256,31 @@ void extremum_row_sse2(std::span<const float> src, int rows, int cols, int r, in
     if (_mm_movemask_ps(filtered) == 0) continue;
     // All positive neighbours equal (common where the dilation copied one value): Eq. 7 gives that value.
     const __m128 flat_top = _mm_and_ps(filtered, _mm_cmpeq_ps(lo, hi));
-    _mm_storeu_ps(dst.data() + row0 + static_cast<std::size_t>(c),
-                  _mm_or_ps(_mm_and_ps(flat_top, lo), _mm_andnot_ps(flat_top, centre)));
-    const int work = _mm_movemask_ps(_mm_andnot_ps(flat_top, filtered));
-    for (int lane = 0; lane < 4; ++lane) {
-      if ((work >> lane) & 1) {
-        dst[row0 + static_cast<std::size_t>(c + lane)] = extremum_cell(src, rows, cols, r, c + lane, true, offsets, flat);
+    __m128 out = _mm_or_ps(_mm_and_ps(flat_top, lo), _mm_andnot_ps(flat_top, centre));
+    const __m128 work = _mm_andnot_ps(flat_top, filtered);
+    if (_mm_movemask_ps(work) != 0) {
+      // Eq. 7 per lane with the operations of extremum_cell in the same order; a neighbour that is not positive
+      // adds exactly 0 to every sum, so each lane equals the one-cell result bit for bit.
+      __m128 sum = zero;
+      for (std::size_t k = 0; k < 8; ++k) {
+        const __m128 x = _mm_loadu_ps(p + flat[k]);
+        sum = _mm_add_ps(sum, _mm_and_ps(_mm_cmpgt_ps(x, zero), x));
       }
+      const __m128 ave = _mm_div_ps(sum, _mm_cvtepi32_ps(n));
+      const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7FFFFFFF));
+      const __m128 xi = _mm_set1_ps(kXi), one = _mm_set1_ps(1.0f);
+      __m128 wsum = zero, acc = zero;
+      for (std::size_t k = 0; k < 8; ++k) {
+        const __m128 x = _mm_loadu_ps(p + flat[k]);
+        const __m128 d = _mm_add_ps(_mm_and_ps(_mm_sub_ps(x, ave), abs_mask), xi);
+        const __m128 w = _mm_and_ps(_mm_cmpgt_ps(x, zero), _mm_div_ps(one, _mm_mul_ps(d, d)));
+        wsum = _mm_add_ps(wsum, w);
+        acc = _mm_add_ps(acc, _mm_mul_ps(w, x));
+      }
+      // Lanes outside `work` may divide 0 by 0 here; their NaN is not selected.
+      out = _mm_or_ps(_mm_and_ps(work, _mm_div_ps(acc, wsum)), _mm_andnot_ps(work, out));
     }
+    _mm_storeu_ps(dst.data() + row0 + static_cast<std::size_t>(c), out);
   }
   for (; c < end; ++c) {
     dst[row0 + static_cast<std::size_t>(c)] = extremum_cell(src, rows, cols, r, c, true, offsets, flat);
@@ -311,34 +377,68 @@ void mark_obstacle_cells(std::span<const uint8_t> cell_state, std::span<const ui
   }
 }
 
+namespace {
+
+// Step flags of one row (bits 0-3 = right 1, right 2, down 1, down 2 is a step, as in mark_steps), every column
+// written. `down1` / `down2` are the rows below, or null past the last row.
+void step_flags_row(const float* __restrict row, const float* __restrict down1, const float* __restrict down2, int cols,
+                    float limit1, float limit2, uint8_t* __restrict flags) noexcept {
+  const auto is_step = [](float a, float b, float limit) noexcept {
+    return static_cast<unsigned>((a > 0.0f) & (b > 0.0f) & (std::fabs(a - b) > limit));
+  };
+  const auto one_cell = [&](int c) noexcept {
+    const float a = row[c];
+    unsigned f = 0;
+    if (c + 1 < cols) f |= is_step(a, row[c + 1], limit1);
+    if (c + 2 < cols) f |= is_step(a, row[c + 2], limit2) << 1;
+    if (down1 != nullptr) f |= is_step(a, down1[c], limit1) << 2;
+    if (down2 != nullptr) f |= is_step(a, down2[c], limit2) << 3;
+    flags[c] = static_cast<uint8_t>(f);
+  };
+  int c = 0;
+#if defined(__SSE2__)
+  // Four cells at a time while the pair two to the right is inside the row. Every pair needs a > 0, so a block
+  // without a positive cell has no flag (most of the grid).
+  const __m128 zero = _mm_setzero_ps(), l1 = _mm_set1_ps(limit1), l2 = _mm_set1_ps(limit2);
+  const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7FFFFFFF));
+  const auto step4 = [&](__m128 a_positive, __m128 a, __m128 b, __m128 limit) noexcept {
+    const __m128 both = _mm_and_ps(a_positive, _mm_cmpgt_ps(b, zero));
+    return _mm_castps_si128(_mm_and_ps(both, _mm_cmpgt_ps(_mm_and_ps(_mm_sub_ps(a, b), abs_mask), limit)));
+  };
+  const __m128i bit0 = _mm_set1_epi32(1), bit1 = _mm_set1_epi32(2), bit2 = _mm_set1_epi32(4), bit3 = _mm_set1_epi32(8);
+  for (; c + 6 <= cols; c += 4) {
+    const __m128 a = _mm_loadu_ps(row + c);
+    const __m128 a_positive = _mm_cmpgt_ps(a, zero);
+    int32_t packed = 0;
+    if (_mm_movemask_ps(a_positive) != 0) {
+      __m128i f = _mm_or_si128(_mm_and_si128(step4(a_positive, a, _mm_loadu_ps(row + c + 1), l1), bit0),
+                               _mm_and_si128(step4(a_positive, a, _mm_loadu_ps(row + c + 2), l2), bit1));
+      if (down1 != nullptr) f = _mm_or_si128(f, _mm_and_si128(step4(a_positive, a, _mm_loadu_ps(down1 + c), l1), bit2));
+      if (down2 != nullptr) f = _mm_or_si128(f, _mm_and_si128(step4(a_positive, a, _mm_loadu_ps(down2 + c), l2), bit3));
+      const __m128i words = _mm_packs_epi32(f, f);
+      packed = _mm_cvtsi128_si32(_mm_packus_epi16(words, words));
+    }
+    std::memcpy(flags + c, &packed, sizeof packed);
+  }
+#endif
+  for (; c < cols; ++c) one_cell(c);
+}
+
+}  // namespace
+
 int mark_steps(std::span<const float> g, int rows, int cols, const GroundModelParams& params,
                std::span<uint8_t> step) noexcept {
-  std::fill(step.begin(), step.end(), uint8_t{0});
   // In grey levels: the threshold scales like the heights (Eq. 5).
   const float limit1 = params.max_step_m * 255.0f / params.height_limit_m;
   const float limit2 = params.max_step2_m * 255.0f / params.height_limit_m;
-  // Two passes: a branch-free (vectorisable) pass that flags, per cell, which of its four pairs (right 1, right 2,
+  // Two passes: a branch-free (vectorised) pass that flags, per cell, which of its four pairs (right 1, right 2,
   // down 1, down 2) is a step (bits 0-3), then the marking from the flagged cells only. Marks are bit 7, so a mark
   // written ahead of the scan does not hide the flags of the cell it lands on.
   const auto row_stride = static_cast<std::size_t>(cols);
-  const auto is_step = [](float a, float b, float limit) noexcept {
-    return static_cast<uint8_t>((a > 0.0f) & (b > 0.0f) & (std::fabs(a - b) > limit));
-  };
   for (int r = 0; r < rows; ++r) {
     const float* row = g.data() + static_cast<std::size_t>(r) * row_stride;
-    uint8_t* flags = step.data() + static_cast<std::size_t>(r) * row_stride;
-    for (int c = 0; c + 2 < cols; ++c) {
-      flags[c] = static_cast<uint8_t>(is_step(row[c], row[c + 1], limit1) | (is_step(row[c], row[c + 2], limit2) << 1));
-    }
-    if (cols >= 2) flags[cols - 2] = is_step(row[cols - 2], row[cols - 1], limit1);
-    if (r + 1 < rows) {
-      const float* down1 = row + row_stride;
-      for (int c = 0; c < cols; ++c) flags[c] = static_cast<uint8_t>(flags[c] | (is_step(row[c], down1[c], limit1) << 2));
-    }
-    if (r + 2 < rows) {
-      const float* down2 = row + 2 * row_stride;
-      for (int c = 0; c < cols; ++c) flags[c] = static_cast<uint8_t>(flags[c] | (is_step(row[c], down2[c], limit2) << 3));
-    }
+    step_flags_row(row, r + 1 < rows ? row + row_stride : nullptr, r + 2 < rows ? row + 2 * row_stride : nullptr, cols,
+                   limit1, limit2, step.data() + static_cast<std::size_t>(r) * row_stride);
   }
   const auto mark_from = [&](std::size_t a, std::size_t stride, int span, float limit) noexcept {
     const std::size_t b = a + stride * static_cast<std::size_t>(span);
@@ -377,7 +477,20 @@ int mark_steps(std::span<const float> g, int rows, int cols, const GroundModelPa
     if (f & 8u) mark_from(i, row_stride, 2, limit2);
   }
   int n = 0;
-  for (std::size_t k = 0; k < cells; ++k) {
+  std::size_t k = 0;
+#if defined(__SSE2__)
+  // Bit 7 to 0 / 1, sixteen cells at a time; the sums of absolute differences to zero count the marks.
+  const __m128i low_bit = _mm_set1_epi8(1);
+  __m128i count = _mm_setzero_si128();
+  for (; k + 16 <= cells; k += 16) {
+    auto* p = reinterpret_cast<__m128i*>(step.data() + k);
+    const __m128i s = _mm_and_si128(_mm_srli_epi16(_mm_loadu_si128(p), 7), low_bit);
+    _mm_storeu_si128(p, s);
+    count = _mm_add_epi64(count, _mm_sad_epu8(s, _mm_setzero_si128()));
+  }
+  n = _mm_cvtsi128_si32(count) + _mm_cvtsi128_si32(_mm_unpackhi_epi64(count, count));
+#endif
+  for (; k < cells; ++k) {
     const auto s = static_cast<uint8_t>(step[k] >> 7);
     step[k] = s;
     n += s;

@@ -38,6 +38,15 @@ void init_reference(const PointsView& points, std::span<const int32_t> pixel_cel
                     std::span<const float> cell_min_z, const GroundModelParams& params, std::span<uint16_t> low_count,
                     std::span<float> g) noexcept;
 
+// init_reference for a reused g / low_count pair: on entry both are zero except at the first `previous` cells of
+// `touched` (as the last call left them), which are cleared instead of the whole grid; on return `touched` lists the
+// cells with a low point (the only cells where either is non-zero) and the count is returned. `touched` needs one entry
+// per cell at most (sized to the grid, it never overflows). Same g as init_reference.
+std::size_t init_reference_touched(const PointsView& points, std::span<const int32_t> pixel_cell,
+                                   std::span<const uint8_t> cell_state, std::span<const float> cell_min_z,
+                                   const GroundModelParams& params, std::span<uint16_t> low_count, std::span<float> g,
+                                   std::span<int32_t> touched, std::size_t previous) noexcept;
+
 // Eq. 6: every cell with src == 0 takes the minimum positive value of its 24-neighbourhood (5 x 5 window), other
 // cells are copied. `scratch` holds one value per cell. src and dst must not alias.
 void dilate_unknown(std::span<const float> src, int rows, int cols, std::span<float> scratch,
@@ -46,6 +55,8 @@ void dilate_unknown(std::span<const float> src, int rows, int cols, std::span<fl
 // Eq. 7: a positive cell that is the maximum or the minimum (ties count) of the positive values of its cross
 // neighbourhood {(i, j +- a), (i +- a, j) | a in {near, far}} is replaced by the average of those values weighted by
 // (|v - v_ave| + xi)^-2. Cells with fewer than two positive neighbours are copied. src and dst must not alias.
+// Computed in float with the neighbours taken in the order (i, j + a), (i + a, j) for a = -far, -near, near, far
+// (sum, mean, then weights and weighted sum); the vector and one-cell paths give that result bit for bit.
 void extremum_filter(std::span<const float> src, int rows, int cols, int offset_near, int offset_far,
                      std::span<float> dst) noexcept;
 

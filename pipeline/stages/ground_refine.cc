@@ -4,6 +4,10 @@
 #include <cmath>
 #include <limits>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace drivable::pipeline {
 namespace {
 
@@ -25,6 +29,48 @@ float window_floor(std::span<const float> g, int rows, int cols, int r, int c, i
   return lo;
 }
 
+#if defined(__SSE2__)
+// window_floor for radius 2 around an interior cell (all 25 cells inside the grid): per row one four-float load and
+// one single-float load, non-positive values read as +inf. Min is exact in any order, so the result equals
+// window_floor's.
+float window_floor5_sse2(const float* centre, std::size_t stride) noexcept {
+  const __m128 zero = _mm_setzero_ps(), inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+  const auto known = [&](__m128 x) noexcept {
+    const __m128 positive = _mm_cmpgt_ps(x, zero);
+    return _mm_or_ps(_mm_and_ps(positive, x), _mm_andnot_ps(positive, inf));
+  };
+  __m128 lo = inf, last = inf;
+  const float* p = centre - 2 * stride - 2;
+  for (int k = 0; k < 5; ++k, p += stride) {
+    lo = _mm_min_ps(lo, known(_mm_loadu_ps(p)));
+    last = _mm_min_ps(last, known(_mm_load_ss(p + 4)));  // lanes 1-3 of the load are 0: +inf
+  }
+  lo = _mm_min_ps(lo, last);
+  lo = _mm_min_ps(lo, _mm_shuffle_ps(lo, lo, _MM_SHUFFLE(1, 0, 3, 2)));
+  lo = _mm_min_ps(lo, _mm_shuffle_ps(lo, lo, _MM_SHUFFLE(2, 3, 0, 1)));
+  return _mm_cvtss_f32(lo);
+}
+#endif
+
+// Row and column of a flat cell index without an integer division (a 64-bit division per cell was a quarter of
+// reject_raised_ground): the double product is off by at most one row, which the remainder check corrects.
+struct RowCol {
+  int r, c;
+};
+RowCol row_col(std::size_t cell, int cols, double inv_cols) noexcept {
+  const auto i = static_cast<int64_t>(cell);
+  auto r = static_cast<int64_t>(static_cast<double>(i) * inv_cols);
+  int64_t c = i - r * cols;
+  if (c < 0) {
+    --r;
+    c += cols;
+  } else if (c >= cols) {
+    ++r;
+    c -= cols;
+  }
+  return RowCol{static_cast<int>(r), static_cast<int>(c)};
+}
+
 // Relabels ground point i of `cell` as an obstacle point and moves it between the cell's counts.
 void to_obstacle(std::size_t i, std::size_t cell, std::span<uint8_t> point_label, std::span<uint16_t> ground_points,
                  std::span<uint16_t> obstacle_points) noexcept {
@@ -44,13 +90,20 @@ int reject_raised_ground(const PointsView& points, std::span<const int32_t> pixe
   const float max_rise_g = params.max_rise_m * 255.0f / model.height_limit_m;
   int relabelled = 0;
   const std::size_t n = pixel_cell.size();
+  const double inv_cols = 1.0 / static_cast<double>(std::max(cols, 1));
+  const int radius = params.floor_radius_cells;
   for (std::size_t i = 0; i < n; ++i) {
     if (point_label[i] != kGround) continue;
     const auto cell = static_cast<std::size_t>(pixel_cell[i]);  // ground points always have a cell
     if (stamp[cell] != scan) {
-      const int r = static_cast<int>(cell / static_cast<std::size_t>(cols));
-      const int c = static_cast<int>(cell % static_cast<std::size_t>(cols));
-      floor[cell] = window_floor(g, rows, cols, r, c, params.floor_radius_cells);
+      const RowCol at = row_col(cell, cols, inv_cols);
+#if defined(__SSE2__)
+      const bool interior = radius == 2 && at.r >= 2 && at.r + 2 < rows && at.c >= 2 && at.c + 2 < cols;
+      floor[cell] = interior ? window_floor5_sse2(g.data() + cell, static_cast<std::size_t>(cols))
+                             : window_floor(g, rows, cols, at.r, at.c, radius);
+#else
+      floor[cell] = window_floor(g, rows, cols, at.r, at.c, radius);
+#endif
       stamp[cell] = scan;
     }
     if (g_from_height(points.z[i], model.height_limit_m) - floor[cell] <= max_rise_g) continue;
@@ -58,6 +111,94 @@ int reject_raised_ground(const PointsView& points, std::span<const int32_t> pixe
     ++relabelled;
   }
   return relabelled;
+}
+
+namespace {
+
+// The window floor of `cell`, stored in its cache entry.
+[[gnu::noinline]] float refresh_floor(std::span<const float> g, int rows, int cols, int radius, double inv_cols,
+                                      std::size_t cell, FloorEntry& e, uint32_t scan) noexcept {
+  const RowCol at = row_col(cell, cols, inv_cols);
+#if defined(__SSE2__)
+  const bool interior = radius == 2 && at.r >= 2 && at.r + 2 < rows && at.c >= 2 && at.c + 2 < cols;
+  const float floor = interior ? window_floor5_sse2(g.data() + cell, static_cast<std::size_t>(cols))
+                               : window_floor(g, rows, cols, at.r, at.c, radius);
+#else
+  const float floor = window_floor(g, rows, cols, at.r, at.c, radius);
+#endif
+  e.floor = floor;
+  e.stamp = scan;
+  return floor;
+}
+
+// The window floor of `cell` from the cache, computed and stored when the entry is stale (or always when scan is 0).
+[[gnu::always_inline]] inline float cached_floor(std::span<const float> g, int rows, int cols, int radius,
+                                                 double inv_cols, std::size_t cell, std::span<FloorEntry> cache,
+                                                 uint32_t scan) noexcept {
+  FloorEntry& e = cache[cell];
+  if (scan != 0 && e.stamp == scan) return e.floor;
+  return refresh_floor(g, rows, cols, radius, inv_cols, cell, e, scan);
+}
+
+}  // namespace
+
+int label_and_refine_points(const PointsView& points, std::span<const int32_t> pixel_cell, std::span<const float> g,
+                            int rows, int cols, std::span<const uint8_t> cell_state,
+                            std::span<const float> cell_min_z, std::span<const float> cell_max_z,
+                            const GroundModelParams& model, const GroundRefineParams& params,
+                            std::span<uint8_t> point_label, std::span<uint16_t> cell_ground_points,
+                            std::span<uint16_t> cell_obstacle_points, std::span<FloorEntry> floor_cache,
+                            uint32_t scan) noexcept {
+  std::fill(cell_ground_points.begin(), cell_ground_points.end(), uint16_t{0});
+  std::fill(cell_obstacle_points.begin(), cell_obstacle_points.end(), uint16_t{0});
+  const double inv_cols = 1.0 / static_cast<double>(std::max(cols, 1));
+  const int radius = params.floor_radius_cells;
+  const float h = model.height_limit_m;
+  const float max_rise_g = params.max_rise_m * 255.0f / h;
+  constexpr uint16_t kCountLimit = 32768;  // a cell with this many points may saturate the three-pass counts
+  constexpr auto kObstacleCell = static_cast<uint8_t>(CellState::kObstacle);
+  bool crowded = false;
+  int ground = 0;
+  const std::size_t n = pixel_cell.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const int32_t cell = pixel_cell[i];
+    if (cell < 0) {
+      point_label[i] = static_cast<uint8_t>(PointLabel::kNone);
+      continue;
+    }
+    const auto c = static_cast<std::size_t>(cell);
+    const float gv = g[c], z = points.z[i];
+    // Eq. 4 (label_points), then reject_raised_ground, then split_obstacle_cells, with their comparisons.
+    bool is_ground = gv > 0.0f && std::fabs(height_from_g(gv, h) - z) < model.point_ground_m;
+    if (is_ground) {
+      const float floor = cached_floor(g, rows, cols, radius, inv_cols, c, floor_cache, scan);
+      is_ground = g_from_height(z, h) - floor <= max_rise_g;
+    }
+    if (is_ground && cell_state[c] == kObstacleCell && !(cell_max_z[c] - cell_min_z[c] <= params.tall_spread_m)) {
+      is_ground = z - cell_min_z[c] < model.low_band_m;
+    }
+    uint16_t& count = is_ground ? cell_ground_points[c] : cell_obstacle_points[c];
+    if (count < std::numeric_limits<uint16_t>::max()) ++count;
+    crowded |= count >= kCountLimit;
+    point_label[i] = is_ground ? kGround : kObstacle;
+    ground += is_ground ? 1 : 0;
+  }
+  if (!crowded) return ground;
+  // The three passes as the stage ran them before, for exact saturated counts; the floors are cached by now.
+  label_points(points, pixel_cell, g, model, point_label, cell_ground_points, cell_obstacle_points);
+  ground = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (point_label[i] != kGround) continue;
+    const auto c = static_cast<std::size_t>(pixel_cell[i]);
+    const float floor = cached_floor(g, rows, cols, radius, inv_cols, c, floor_cache, scan);
+    if (g_from_height(points.z[i], h) - floor <= max_rise_g) {
+      ++ground;
+      continue;
+    }
+    to_obstacle(i, c, point_label, cell_ground_points, cell_obstacle_points);
+  }
+  return ground - split_obstacle_cells(points, pixel_cell, cell_state, cell_min_z, cell_max_z, model, params,
+                                       point_label, cell_ground_points, cell_obstacle_points);
 }
 
 int split_obstacle_cells(const PointsView& points, std::span<const int32_t> pixel_cell,

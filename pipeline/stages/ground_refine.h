@@ -45,6 +45,26 @@ int split_obstacle_cells(const PointsView& points, std::span<const int32_t> pixe
                          const GroundRefineParams& params, std::span<uint8_t> point_label,
                          std::span<uint16_t> cell_ground_points, std::span<uint16_t> cell_obstacle_points) noexcept;
 
+// One cell's cached window floor for label_and_refine_points: the lowest positive G within floor_radius_cells, valid
+// when stamp equals the scan number.
+struct FloorEntry {
+  float floor = 0.0f;
+  uint32_t stamp = 0;
+};
+
+// label_points, reject_raised_ground and split_obstacle_cells in one pass over the points: every point goes through
+// Eq. 4 and the two refinements in that order, so the labels are theirs, and the cell counts are those of the
+// final labels, which are theirs too unless a cell holds 32768 points or more (their counts saturate part way), in
+// which case this falls back to the three passes. `floor_cache` (one entry per cell) is kept between calls; `scan`
+// must differ from the value of the previous call (0 disables the cache). Returns the number of ground points.
+int label_and_refine_points(const PointsView& points, std::span<const int32_t> pixel_cell, std::span<const float> g,
+                            int rows, int cols, std::span<const uint8_t> cell_state,
+                            std::span<const float> cell_min_z, std::span<const float> cell_max_z,
+                            const GroundModelParams& model, const GroundRefineParams& params,
+                            std::span<uint8_t> point_label, std::span<uint16_t> cell_ground_points,
+                            std::span<uint16_t> cell_obstacle_points, std::span<FloorEntry> floor_cache,
+                            uint32_t scan) noexcept;
+
 // Points with a return but outside the elevation map (pixel_cell < 0, range > 0) get ground or obstacle: walking each
 // range-map column from the lowest beam up (rows by ascending elevation), such a point is ground when it lies within
 // model.point_ground_m + params.beyond_grade * run of the line through the last two ground points below it (run =

@@ -56,6 +56,56 @@ PlaneFit fit_once(const PointsView& points, std::span<const int32_t> candidates,
   return fit;
 }
 
+#if defined(__SSE2__)
+// The polar bin (sector * kPlaneRings + ring) of four points as the scalar loop of fit_ground_plane computes it
+// (fast_atan2 and azimuth_bin of polar.h, the ring from the distance), lane by lane with the same operations in
+// the same order, or -1 where the point has no return or lies outside the distance band. A NaN distance counts
+// as outside (the scalar bin of such a point is undefined).
+void plane_bins4(const float* px, const float* py, const float* range, float min2, float max2, float min_distance_m,
+                 float ring_m, int32_t* out) noexcept {
+  constexpr float kPi = std::numbers::pi_v<float>;
+  constexpr float kTwoPi = 2.0f * kPi;
+  const __m128 x = _mm_loadu_ps(px), y = _mm_loadu_ps(py), zero = _mm_setzero_ps();
+  const __m128 r2 = _mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y));
+  const __m128 keep = _mm_and_ps(_mm_cmpgt_ps(_mm_loadu_ps(range), zero),
+                                 _mm_and_ps(_mm_cmpge_ps(r2, _mm_set1_ps(min2)), _mm_cmplt_ps(r2, _mm_set1_ps(max2))));
+  if (_mm_movemask_ps(keep) == 0) {
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm_set1_epi32(-1));
+    return;
+  }
+  const auto select = [](__m128 mask, __m128 a, __m128 b) noexcept {
+    return _mm_or_ps(_mm_and_ps(mask, a), _mm_andnot_ps(mask, b));
+  };
+  const __m128 sign = _mm_set1_ps(-0.0f);
+  const __m128 ax = _mm_andnot_ps(sign, x), ay = _mm_andnot_ps(sign, y);
+  const __m128 swap = _mm_cmpgt_ps(ay, ax);
+  const __m128 z = _mm_div_ps(select(swap, ax, ay), select(swap, ay, ax));
+  const __m128 poly = _mm_mul_ps(_mm_mul_ps(z, _mm_sub_ps(z, _mm_set1_ps(1.0f))),
+                                 _mm_add_ps(_mm_set1_ps(0.2447f), _mm_mul_ps(_mm_set1_ps(0.0663f), z)));
+  __m128 a = _mm_sub_ps(_mm_mul_ps(_mm_set1_ps(kPi / 4.0f), z), poly);
+  a = select(swap, _mm_sub_ps(_mm_set1_ps(kPi / 2.0f), a), a);
+  a = select(_mm_cmplt_ps(x, zero), _mm_sub_ps(_mm_set1_ps(kPi), a), a);
+  a = select(_mm_cmplt_ps(y, zero), _mm_xor_ps(a, sign), a);
+  a = _mm_andnot_ps(_mm_and_ps(_mm_cmpeq_ps(ax, zero), _mm_cmpeq_ps(ay, zero)), a);  // atan2(0, 0) = 0
+  a = select(_mm_cmplt_ps(a, zero), _mm_add_ps(a, _mm_set1_ps(kTwoPi)), a);
+  const __m128i sectors = _mm_set1_epi32(kPlaneSectors), rings = _mm_set1_epi32(kPlaneRings);
+  __m128i sector = _mm_cvttps_epi32(_mm_mul_ps(a, _mm_set1_ps(static_cast<float>(kPlaneSectors) / kTwoPi)));
+  const __m128i last_sector = _mm_sub_epi32(sectors, _mm_set1_epi32(1));
+  sector = _mm_castps_si128(select(_mm_castsi128_ps(_mm_cmplt_epi32(sector, sectors)), _mm_castsi128_ps(sector),
+                                   _mm_castsi128_ps(last_sector)));
+  __m128i ring = _mm_cvttps_epi32(
+      _mm_div_ps(_mm_sub_ps(_mm_sqrt_ps(r2), _mm_set1_ps(min_distance_m)), _mm_set1_ps(ring_m)));
+  const __m128i last_ring = _mm_sub_epi32(rings, _mm_set1_epi32(1));
+  ring = _mm_castps_si128(select(_mm_castsi128_ps(_mm_cmplt_epi32(ring, last_ring)), _mm_castsi128_ps(ring),
+                                 _mm_castsi128_ps(last_ring)));
+  // sector * kPlaneRings: small non-negative values, exact through the 16-bit multiply.
+  const __m128i bin = _mm_add_epi32(_mm_madd_epi16(sector, _mm_set1_epi32(kPlaneRings)), ring);
+  const __m128i keep_i = _mm_castps_si128(keep);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(out),
+                   _mm_or_si128(_mm_and_si128(keep_i, bin), _mm_andnot_si128(keep_i, _mm_set1_epi32(-1))));
+}
+#endif
+
 }  // namespace
 
 PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params,
@@ -68,19 +118,32 @@ PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params
   // the index (a dependent load per point on this pass).
   std::array<float, kPlaneBins> best_z;
   const std::size_t n = points.size();
-  for (std::size_t i = 0; i < n; ++i) {
+  const auto offer = [&](std::size_t b, std::size_t i) noexcept {
+    const float z = points.z[i];
+    if (bin_best[b] < 0 || z < best_z[b]) {
+      bin_best[b] = static_cast<int32_t>(i);
+      best_z[b] = z;
+    }
+  };
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  for (; i + 4 <= n; i += 4) {
+    alignas(16) std::array<int32_t, 4> bins;
+    plane_bins4(points.x.data() + i, points.y.data() + i, points.range_m.data() + i, min2, max2,
+                params.min_distance_m, ring_m, bins.data());
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (bins[k] >= 0) offer(static_cast<std::size_t>(bins[k]), i + k);
+    }
+  }
+#endif
+  for (; i < n; ++i) {
     if (!(points.range_m[i] > 0.0f)) continue;
     const float x = points.x[i], y = points.y[i];
     const float r2 = x * x + y * y;
     if (r2 < min2 || r2 >= max2) continue;
     const int sector = azimuth_bin(y, x, kPlaneSectors);
     const int ring = std::min(kPlaneRings - 1, static_cast<int>((std::sqrt(r2) - params.min_distance_m) / ring_m));
-    const auto b = static_cast<std::size_t>(sector * kPlaneRings + ring);
-    const float z = points.z[i];
-    if (bin_best[b] < 0 || z < best_z[b]) {
-      bin_best[b] = static_cast<int32_t>(i);
-      best_z[b] = z;
-    }
+    offer(static_cast<std::size_t>(sector * kPlaneRings + ring), i);
   }
   // The first fit uses only the two nearest populated rings of each sector: the ground the vehicle stands on, so
   // that a larger raised area further out (sidewalks, a parking deck) cannot pull the plane up to itself.

@@ -35,7 +35,8 @@ inline constexpr int kPlaneBins = kPlaneSectors * kPlaneRings;
 // Picks the lowest return of every polar bin (sector x ring) as a ground candidate and fits a plane to them by
 // iterated trimmed least squares (principal axis of the inliers, weighted by 1 / horizontal distance^2): first on the two nearest populated rings of each
 // sector (inlier bands 0.25, 0.12, 0.06 m), then on all candidates (bands 0.08, 0.05, 0.03 m).
-// `bin_best` is scratch of kPlaneBins entries.
+// `bin_best` is scratch of kPlaneBins entries; on return it holds the candidate (lowest return) of every bin, -1 for
+// an empty bin. A point whose horizontal distance is NaN is no candidate.
 PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params,
                           std::span<int32_t, kPlaneBins> bin_best) noexcept;
 

@@ -163,8 +163,8 @@ GroundStage::GroundStage(const config::Config& config, const drivers::ImageGeome
   columns_.assign(static_cast<std::size_t>(std::max(geometry.cols, 0)), ColumnGround{});
   low_count_.assign(grid_.cells(), 0);
   g_a_.assign(grid_.cells(), 0.0f);
-  floor_.assign(grid_.cells(), 0.0f);
-  floor_stamp_.assign(grid_.cells(), 0u);
+  low_cells_.assign(grid_.cells(), 0);
+  floor_cache_.assign(grid_.cells(), FloorEntry{});
   g_b_.assign(grid_.cells(), 0.0f);
 }
 
@@ -181,15 +181,15 @@ void GroundStage::process(Frame& frame) noexcept {
   auto& b = frame.perception;
   const PointsView points = perception_points(frame);
   const auto pixel_cell = head(std::as_const(b.pixel_cell), pixels_of(frame));
-  init_reference(points, pixel_cell, b.cell_state, b.cell_min_z, params_, low_count_, g_a_);
+  low_cell_count_ = init_reference_touched(points, pixel_cell, b.cell_state, b.cell_min_z, params_, low_count_, g_a_,
+                                           low_cells_, low_cell_count_);
   dilate_unknown(g_a_, grid_.rows, grid_.cols, b.ground_g, g_b_);  // ground_g serves as scratch here
   extremum_filter(g_b_, grid_.rows, grid_.cols, params_.offset_near, params_.offset_far, b.ground_g);
   const auto labels = head(b.point_label, pixels_of(frame));
-  label_points(points, pixel_cell, b.ground_g, params_, labels, b.cell_ground_points, b.cell_obstacle_points);
-  reject_raised_ground(points, pixel_cell, b.ground_g, grid_.rows, grid_.cols, params_, refine_, labels,
-                       b.cell_ground_points, b.cell_obstacle_points, floor_, floor_stamp_, ++scan_);
-  split_obstacle_cells(points, pixel_cell, b.cell_state, b.cell_min_z, b.cell_max_z, params_, refine_, labels,
-                       b.cell_ground_points, b.cell_obstacle_points);
+  if (++scan_ == 0) scan_ = 1;  // 0 would disable the floor cache
+  label_and_refine_points(points, pixel_cell, b.ground_g, grid_.rows, grid_.cols, b.cell_state, b.cell_min_z,
+                          b.cell_max_z, params_, refine_, labels, b.cell_ground_points, b.cell_obstacle_points,
+                          floor_cache_, scan_);
   discount_overhead_obstacles(points, pixel_cell, b.ground_g, params_, overhead_clearance_m_, labels,
                               b.cell_obstacle_points);
   if (columns_.size() >= static_cast<std::size_t>(std::max(b.image_cols, 0))) {  // else not the configured image

@@ -76,10 +76,11 @@ class GroundStage final : public Stage {
   GroundModelParams params_;
   std::vector<uint16_t> low_count_;
   std::vector<float> g_a_, g_b_;
+  std::vector<int32_t> low_cells_;  // cells where low_count_ / g_a_ are non-zero (init_reference_touched)
+  std::size_t low_cell_count_ = 0;
   GroundRefineParams refine_;
   float overhead_clearance_m_ = 2.5f;
-  std::vector<float> floor_;
-  std::vector<uint32_t> floor_stamp_;
+  std::vector<FloorEntry> floor_cache_;  // label_and_refine_points, one per cell
   uint32_t scan_ = 0;
   std::vector<ColumnGround> columns_;  // label_beyond_map scratch, one per image column
 };
