@@ -108,6 +108,72 @@ void plane_bins4(const float* px, const float* py, const float* range, float min
 
 }  // namespace
 
+PlaneFit vote_ground_plane(const PointsView& points, std::span<const int32_t> candidates, float max_tilt_deg) noexcept {
+  constexpr float kMinH = 0.2f, kMaxH = 4.0f, kBinH = 0.04f;
+  constexpr int kBinsH = static_cast<int>((kMaxH - kMinH) / kBinH);
+  std::array<float, kBinsH> hist{};
+  std::array<float, 4 * kPlaneBins> c{};  // x, y, z, weight of each candidate
+  std::size_t n = 0;
+  for (int32_t idx : candidates) {
+    if (idx < 0 || n >= kPlaneBins) continue;
+    const auto i = static_cast<std::size_t>(idx);
+    c[4 * n] = points.x[i], c[4 * n + 1] = points.y[i], c[4 * n + 2] = points.z[i];
+    c[4 * n + 3] = 1.0f / std::max(1.0f, std::hypot(points.x[i], points.y[i]));
+    ++n;
+  }
+  PlaneFit out;
+  if (n < 3) return out;
+  // Votes of one tilt: fills hist, returns the best 3-bin window weight and its centre bin.
+  const auto vote = [&](float roll, float pitch, int& best_bin) {
+    const float nx = -std::sin(pitch), ny = std::sin(roll) * std::cos(pitch), nz = std::cos(roll) * std::cos(pitch);
+    hist.fill(0.0f);
+    for (std::size_t k = 0; k < n; ++k) {
+      const float h = -(nx * c[4 * k] + ny * c[4 * k + 1] + nz * c[4 * k + 2]);
+      const int b = static_cast<int>((h - kMinH) / kBinH);
+      if (h >= kMinH && b >= 0 && b < kBinsH) hist[static_cast<std::size_t>(b)] += c[4 * k + 3];
+    }
+    float best = 0.0f;
+    best_bin = -1;
+    for (int b = 1; b + 1 < kBinsH; ++b) {
+      const auto u = static_cast<std::size_t>(b);
+      const float w = hist[u - 1] + hist[u] + hist[u + 1];
+      if (w > best) best = w, best_bin = b;
+    }
+    return best;
+  };
+  float best = -1.0f, best_roll = 0.0f, best_pitch = 0.0f;
+  int bin = -1;
+  const auto search = [&](float r0, float p0, float span, float step) {
+    const float rc = r0, pc = p0;
+    for (float r = rc - span; r <= rc + span + 1e-4f; r += step)
+      for (float p = pc - span; p <= pc + span + 1e-4f; p += step) {
+        int b = -1;
+        const float w = vote(r * kDegToRad, p * kDegToRad, b);
+        if (w > best) best = w, best_roll = r, best_pitch = p, bin = b;
+      }
+  };
+  search(0.0f, 0.0f, std::ceil(max_tilt_deg / 2.0f) * 2.0f, 2.0f);
+  search(best_roll, best_pitch, 1.5f, 0.5f);
+  if (bin < 0) return out;
+  // The lowest well-supported plane of the winning tilt.
+  (void)vote(best_roll * kDegToRad, best_pitch * kDegToRad, bin);
+  int chosen = bin;
+  for (int b = kBinsH - 2; b > bin; --b) {
+    const auto u = static_cast<std::size_t>(b);
+    if (hist[u - 1] + hist[u] + hist[u + 1] >= kLowerPlaneShare * best) {
+      chosen = b;
+      break;
+    }
+  }
+  const float roll = best_roll * kDegToRad, pitch = best_pitch * kDegToRad;
+  out.valid = true;
+  out.nx = -std::sin(pitch);
+  out.ny = std::sin(roll) * std::cos(pitch);
+  out.nz = std::cos(roll) * std::cos(pitch);
+  out.d = kMinH + (static_cast<float>(chosen) + 0.5f) * kBinH;
+  return out;
+}
+
 PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params,
                           std::span<int32_t, kPlaneBins> bin_best) noexcept {
   std::fill(bin_best.begin(), bin_best.end(), -1);
@@ -159,11 +225,21 @@ PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params
       }
     }
   }
-  PlaneFit fit = fit_once(points, nearest, PlaneFit{}, 0.0f);
-  constexpr std::array<float, 3> kNearBands{0.25f, 0.12f, 0.06f};
-  for (float band : kNearBands) {
-    if (!fit.valid) break;
-    fit = fit_once(points, nearest, fit, band);
+  PlaneFit fit;
+  if (params.search_tilt_deg > 0.0f) {
+    fit = vote_ground_plane(points, bin_best, params.search_tilt_deg);
+    constexpr std::array<float, 2> kVoteBands{0.12f, 0.08f};
+    for (float band : kVoteBands) {
+      if (!fit.valid) break;
+      fit = fit_once(points, bin_best, fit, band);
+    }
+  } else {
+    fit = fit_once(points, nearest, PlaneFit{}, 0.0f);
+    constexpr std::array<float, 3> kNearBands{0.25f, 0.12f, 0.06f};
+    for (float band : kNearBands) {
+      if (!fit.valid) break;
+      fit = fit_once(points, nearest, fit, band);
+    }
   }
   constexpr std::array<float, 3> kAllBands{0.08f, 0.05f, 0.03f};
   for (float band : kAllBands) {

@@ -26,6 +26,9 @@ struct PlaneFitParams {
   float max_distance_m = 30.0f;
   float max_tilt_deg = 25.0f;    // planes steeper than this are rejected (supported tilt 15 deg plus margin)
   int min_inliers = 20;
+  // > 0: the fit starts from vote_ground_plane over tilts up to this (degrees) instead of the nearest rings' fit
+  // (the estimate without a configured mount; choice in docs/perception.md).
+  float search_tilt_deg = 0.0f;
 };
 
 inline constexpr int kPlaneSectors = 36;  // 10-degree sectors
@@ -39,6 +42,16 @@ inline constexpr int kPlaneBins = kPlaneSectors * kPlaneRings;
 // an empty bin. A point whose horizontal distance is NaN is no candidate.
 PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params,
                           std::span<int32_t, kPlaneBins> bin_best) noexcept;
+
+// Robust start of the fit (extension E13, docs/perception.md): for every tilt (roll, pitch) on a grid up to
+// `max_tilt_deg` (2-degree steps, then 0.5-degree steps around the best), the candidates vote for the sensor height
+// over the plane of that tilt through them (4 cm bins, 0.2-4 m, weight 1 / horizontal distance); the tilt whose
+// best 3-bin window gathers the most weight wins. Of its height bins, the *lowest plane* (largest height) whose
+// window has at least kLowerPlaneShare of the best window's weight is returned: the vehicle stands on the road, not
+// on the raised sidewalks beside it, which the rings of a sparse sensor often hit more. Invalid with fewer than 3
+// candidates. `candidates` are indices into `points` (-1 = none), e.g. the bins of fit_ground_plane.
+inline constexpr float kLowerPlaneShare = 0.5f;
+PlaneFit vote_ground_plane(const PointsView& points, std::span<const int32_t> candidates, float max_tilt_deg) noexcept;
 
 // Height, roll and pitch of the sensor over a plane fitted in the sensor frame (config::Pose convention: the
 // sensor-to-level rotation is Ry(pitch) * Rx(roll)).

@@ -116,7 +116,7 @@ void MountStage::process(Frame& frame) noexcept {
 
   // Sensor frame: level the points with the estimate (or the configured pose when estimation is off).
   if (estimate_enabled_) {
-    const PlaneFit plane = fit_ground_plane(raw, fit_params_, bins_);
+    const PlaneFit plane = fit_ground_plane(raw, estimate_params_, bins_);
     const MountEstimate m = mount_from_plane(plane);
     if (m.valid && !estimate_.valid) {
       estimate_ = m;

@@ -46,7 +46,8 @@ class MountStage final : public Stage {
  private:
   std::vector<std::optional<config::Pose>> mounts_;  // by sensor id
   bool estimate_enabled_ = true;
-  PlaneFitParams fit_params_;
+  PlaneFitParams fit_params_;                          // the configured-pose check (vehicle frame)
+  PlaneFitParams estimate_params_{.search_tilt_deg = 16.0f};  // the estimate (sensor frame): tilt search, E13
   MountCheckParams check_params_;
   MountEstimate estimate_;
   int disagreeing_in_row_ = 0;

@@ -7,6 +7,7 @@
 #include <fmt/core.h>
 #include <yaml-cpp/yaml.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -188,6 +189,8 @@ inline EvalReport eval_sim(const EvalOptions& o) {
   TruthIndex index;
   TruthGrid tgrid;
   bool grid_mismatch_noted = false;
+  int mount_frames = 0;
+  std::array<double, 3> mount_sum{};
   const ReplayStats st = replay_capture(
       o.sim_dir + "/capture.pcap", *model, model->nominal, chain.geometry, ro, chain.frames, [&](pipeline::Frame& f) {
         const int k = frame_of_scan(f.scan, starts);
@@ -224,11 +227,25 @@ inline EvalReport eval_sim(const EvalOptions& o) {
           rep.grid.add(static_cast<pipeline::CellClass>(tgrid.cls[i]), static_cast<pipeline::CellClass>(f.grid.cls[i]));
         rep.grid_scored = true;
         if (o.on_grid) o.on_grid(k, tgrid, f);
+        if (f.perception.mount.valid) {
+          ++mount_frames;
+          mount_sum[0] += f.perception.mount.height_m;
+          mount_sum[1] += f.perception.mount.roll_deg;
+          mount_sum[2] += f.perception.mount.pitch_deg;
+        }
       });
   if (!st.error.empty()) fail(st.error);
   rep.notes.push_back(fmt::format("decoded {} data packets, {} scans ({} complete); {} rejected packets", st.data_packets,
                                   st.scans, st.complete_scans, st.rejected_packets));
-  if (!cfg.sensors[0].mount) rep.notes.push_back("no mounting pose configured: the pipeline estimated it");
+  if (!cfg.sensors[0].mount) {
+    rep.notes.push_back(
+        mount_frames == 0
+            ? std::string("no mounting pose configured: the pipeline estimated it (no valid estimate)")
+            : fmt::format("no mounting pose configured: the pipeline estimated height {:.2f} m, roll {:.1f} deg, pitch "
+                          "{:.1f} deg (mean of {} scored frames)",
+                          mount_sum[0] / mount_frames, mount_sum[1] / mount_frames, mount_sum[2] / mount_frames,
+                          mount_frames));
+  }
   return rep;
 }
 

@@ -132,5 +132,43 @@ TEST(MountEstimator, PlaneCheckTolerances) {
   EXPECT_TRUE(plane_disagrees(tilted, MountCheckParams{}));
 }
 
+TEST(MountEstimator, TheTiltVoteFindsTheLowestWellSupportedPlane) {
+  // Sensor 1.7 m over a road pitched 8 degrees (ground z = -1.7 + tan(8 deg) x in the sensor frame), the road where
+  // |y| < 3 m; beside it raised sidewalks 0.15 m up (3.5-6 m, more candidates than the road: the plane with the most
+  // support is the sidewalks', the road has ~60 % of it); and a small pit 0.5 m deep
+  // (a few candidates, well under kLowerPlaneShare of the road's weight). The vote gives the road's tilt and height.
+  const float a = std::tan(8.0f * std::numbers::pi_v<float> / 180.0f);
+  Cloud c;
+  std::vector<int32_t> idx;
+  const auto add = [&](float x, float y, float up) {
+    idx.push_back(static_cast<int32_t>(c.x.size()));
+    c.x.push_back(x), c.y.push_back(y), c.z.push_back(-1.7f + a * x + up), c.r.push_back(1.0f);
+  };
+  for (float x = -20.0f; x <= 20.0f; x += 1.0f) {
+    for (float y = -2.5f; y <= 2.5f; y += 1.0f) add(x, y, 0.0f);
+    for (float y = 3.5f; y <= 6.0f; y += 0.5f) add(x, y, 0.15f), add(x, -y, 0.15f);
+  }
+  for (float x = 4.0f; x <= 5.0f; x += 0.5f) add(x, 0.2f, -0.5f);
+  const PlaneFit v = vote_ground_plane(c.view(), idx, 16.0f);
+  ASSERT_TRUE(v.valid);
+  // The vote is a start: its 3-bin window (12 cm) can take a degree of roll that lays the road and one sidewalk
+  // into it; the road's height it gets to within the window.
+  const MountEstimate m = mount_from_plane(v);
+  EXPECT_NEAR(m.pitch_deg, 8.0, 1.5);
+  EXPECT_NEAR(m.roll_deg, 0.0, 1.5);
+  // The road plane's height over it is 1.7 cos(8 deg) = 1.683 m; the sidewalks' 1.535 m.
+  EXPECT_NEAR(v.d, 1.7f * std::cos(8.0f * std::numbers::pi_v<float> / 180.0f), 0.06f);
+  // The full fit with the search refines it onto the road.
+  std::array<int32_t, kPlaneBins> bins{};
+  PlaneFitParams p;
+  p.search_tilt_deg = 16.0f;
+  const PlaneFit fit = fit_ground_plane(c.view(), p, bins);
+  ASSERT_TRUE(fit.valid);
+  EXPECT_NEAR(fit.d, 1.7f * std::cos(8.0f * std::numbers::pi_v<float> / 180.0f), 0.01f);
+  const MountEstimate refined = mount_from_plane(fit);
+  EXPECT_NEAR(refined.pitch_deg, 8.0, 0.2);
+  EXPECT_NEAR(refined.roll_deg, 0.0, 0.2);
+}
+
 }  // namespace
 }  // namespace drivable::pipeline

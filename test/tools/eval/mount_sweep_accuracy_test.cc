@@ -50,6 +50,20 @@ TEST_P(MountSweep, DefaultsHoldWithTheConfiguredPose) {
   EXPECT_GE(r.grid.drivable.iou().value_or(0.0), c.drivable_iou);
 }
 
+// The same mounts without the pose: the mount stage estimates it (E13's tilt search). Floors: the configured-pose
+// floors above, which the estimate met in every case on 2026-12-13 (3-rotation scores in docs/evaluation.md); the
+// estimate before E13 fell to 3 % drivable IoU for the VLP-16 pitched 10 or -15 degrees.
+TEST_P(MountSweep, DefaultsHoldWithTheEstimatedPose) {
+  const MountCase& c = GetParam();
+  const double k = std::numbers::pi / 180.0;
+  const EvalReport r = render_and_evaluate("urban-curbs", c.model, 2,
+                                           Pose6{0.0, 0.0, c.z_m, c.roll_deg * k, c.pitch_deg * k, 0.0}, true);
+  ASSERT_TRUE(r.ground_scored);
+  ASSERT_TRUE(r.grid_scored);
+  EXPECT_GE(r.ground.f1().value_or(0.0), c.ground_f1);
+  EXPECT_GE(r.grid.drivable.iou().value_or(0.0), c.drivable_iou);
+}
+
 INSTANTIATE_TEST_SUITE_P(UrbanCurbs, MountSweep, ::testing::ValuesIn(kCases), [](const auto& param_info) {
   std::string s = std::string(param_info.param.name) + "_" + param_info.param.model;
   for (char& ch : s) ch = (ch == '-') ? '_' : ch;

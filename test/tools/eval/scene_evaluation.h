@@ -22,8 +22,9 @@ namespace drivable::sim {
 
 // `mount` replaces the scene's sensor pose (radians, as Pose6); the evaluation configures whatever was rendered.
 // DRIVABLE_ACCURACY_PRINT=1 prints the report.
+// estimate_mount: the pipeline is not given the mount (drivable-eval --estimate-mount).
 inline EvalReport render_and_evaluate(const std::string& scene, const std::string& model_id, int frames,
-                                      const std::optional<Pose6>& mount = std::nullopt) {
+                                      const std::optional<Pose6>& mount = std::nullopt, bool estimate_mount = false) {
   namespace fs = std::filesystem;
   const fs::path scene_path = drivable::test::source_dir() / "test" / "scenes" / (scene + ".yaml");
   const SceneResult parsed = load_scene_file(scene_path.string());
@@ -42,6 +43,7 @@ inline EvalReport render_and_evaluate(const std::string& scene, const std::strin
   write_capture(world, *model, model->nominal, *encoder, o);
   EvalOptions eo;
   eo.sim_dir = dir.string();
+  eo.estimate_mount = estimate_mount;
   const EvalReport r = eval_sim(eo);
   fs::remove_all(dir);
   if (std::getenv("DRIVABLE_ACCURACY_PRINT") != nullptr)
