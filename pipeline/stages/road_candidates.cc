@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <limits>
 #include <numbers>
 
@@ -52,24 +54,6 @@ float side_deviation(const float* left_gaps, int n_left, const float* right_gaps
   return std::sqrt(std::min(gap_variance(left_gaps, n_left - 1), gap_variance(right_gaps, n_right - 1)));
 }
 
-// before[lane] = v[lane - off] - v[lane], after[lane] = v[lane + off] - v[lane] for the kAngleLanes lanes.
-void offset_differences(const float* v, std::ptrdiff_t off, std::array<float, kAngleLanes>& before,
-                        std::array<float, kAngleLanes>& after) noexcept {
-#if defined(__SSE2__)
-  for (std::size_t half = 0; half < static_cast<std::size_t>(kAngleLanes); half += 4) {
-    const float* centre = v + half;
-    const __m128 c = _mm_loadu_ps(centre);
-    _mm_store_ps(before.data() + half, _mm_sub_ps(_mm_loadu_ps(centre - off), c));
-    _mm_store_ps(after.data() + half, _mm_sub_ps(_mm_loadu_ps(centre + off), c));
-  }
-#else
-  for (std::ptrdiff_t lane = 0; lane < kAngleLanes; ++lane) {
-    before[static_cast<std::size_t>(lane)] = v[lane - off] - v[lane];
-    after[static_cast<std::size_t>(lane)] = v[lane + off] - v[lane];
-  }
-#endif
-}
-
 // Writes the vectors p -> L_n, p -> R_n of one pixel into `lane` of the batch (n < pairs).
 void fill_lane(const PointsView& p, std::size_t centre, const int32_t* left, const int32_t* right, int pairs,
                std::size_t lane, AngleBatch& batch) noexcept {
@@ -110,6 +94,33 @@ float angle_smoothness(const PointsView& p, std::size_t centre, const int32_t* l
   return angle_term(sums[0], pairs);
 }
 
+// Bit lane set where v[lane] < limit (false for NaN, as the scalar compare).
+unsigned lanes_below(const AngleSums& v, float limit) noexcept {
+  unsigned bits = 0;
+#if defined(__SSE2__)
+  const __m128 vlimit = _mm_set1_ps(limit);
+  for (std::size_t half = 0; half < v.size(); half += 4) {
+    bits |= static_cast<unsigned>(_mm_movemask_ps(_mm_cmplt_ps(_mm_loadu_ps(v.data() + half), vlimit))) << half;
+  }
+#else
+  for (std::size_t lane = 0; lane < v.size(); ++lane) bits |= (v[lane] < limit ? 1u : 0u) << lane;
+#endif
+  return bits;
+}
+
+// kLaneBytes[bits]: byte lane (in memory order) is 1 where bit lane of `bits` is set.
+constexpr std::array<uint64_t, 256> make_lane_bytes() noexcept {
+  std::array<uint64_t, 256> table{};
+  for (std::size_t bits = 0; bits < table.size(); ++bits) {
+    std::array<uint8_t, 8> bytes{};
+    for (std::size_t lane = 0; lane < bytes.size(); ++lane) bytes[lane] = static_cast<uint8_t>((bits >> lane) & 1u);
+    table[bits] = std::bit_cast<uint64_t>(bytes);
+  }
+  return table;
+}
+constexpr std::array<uint64_t, 256> kLaneBytes = make_lane_bytes();
+static_assert(kAngleLanes == 8, "push_run writes one 8-byte word of candidates per run");
+
 // Pixels that passed Eq. 8, the slope test and s_d, waiting for their angles (computed kAngleLanes at a time).
 class AngleQueue {
  public:
@@ -126,27 +137,19 @@ class AngleQueue {
   }
 
   // Eight consecutive pixels i0 .. i0 + 7 of one row whose neighbours are i -+ step * (n + 1), n < pairs (all in
-  // the row): the vectors are offset loads, the angles one batch; only the pixels flagged in `keep` can become
-  // candidates.
-  void push_run(std::size_t i0, int step, int pairs, const std::array<bool, kAngleLanes>& keep) noexcept {
-    const float* x = points_.x.data() + i0;
-    const float* y = points_.y.data() + i0;
-    const float* z = points_.z.data() + i0;
-    for (int k = 0; k < pairs; ++k) {
-      const auto uk = static_cast<std::size_t>(k);
-      const std::ptrdiff_t off = static_cast<std::ptrdiff_t>(step) * (k + 1);
-      offset_differences(x, off, run_.ax[uk], run_.bx[uk]);
-      offset_differences(y, off, run_.ay[uk], run_.by[uk]);
-      offset_differences(z, off, run_.az[uk], run_.bz[uk]);
-    }
-    AngleSums sums;
-    angle_sums(run_, pairs, sums);
-    for (std::size_t lane = 0; lane < static_cast<std::size_t>(kAngleLanes); ++lane) {
-      if (keep[lane] && angle_term(sums[lane], pairs) < threshold_) {
-        candidate_[i0 + lane] = 1;
-        ++count_;
-      }
-    }
+  // the row): the angles are one run kernel on the coordinates; only the pixels whose bit is set in `keep` (bit
+  // lane) can become candidates.
+  void push_run(std::size_t i0, int step, int pairs, unsigned keep) noexcept {
+    keep &= run_angle_candidates(RunCoordinates{points_.x.data() + i0, points_.y.data() + i0, points_.z.data() + i0},
+                                 step, pairs, threshold_);
+    // Eight candidate bytes at once (0 or 1 each, bit lane -> byte lane); their sum is the number of new candidates
+    // (std::popcount would be a library call without the POPCNT instruction, which x86-64 does not guarantee).
+    const uint64_t lanes = kLaneBytes[keep];
+    uint64_t bytes = 0;
+    std::memcpy(&bytes, candidate_.data() + i0, sizeof bytes);
+    bytes |= lanes;
+    std::memcpy(candidate_.data() + i0, &bytes, sizeof bytes);
+    count_ += static_cast<int>((lanes * 0x0101010101010101ULL) >> 56);
   }
 
   // Decides every queued pixel; returns the candidates found so far.
@@ -175,7 +178,6 @@ class AngleQueue {
   float threshold_;
   std::span<uint8_t> candidate_;
   AngleBatch batch_;  // entries are written before they are read (fill_lane, clear_lane)
-  AngleBatch run_;    // push_run: pairs [0, pairs) written before they are read
   std::array<std::size_t, kAngleLanes> pixel_{};
   std::array<int, kAngleLanes> pairs_{};
   int lanes_ = 0, batch_pairs_ = 0, count_ = 0;
@@ -199,77 +201,156 @@ bool too_steep(const PointsView& p, std::size_t a, std::size_t b, float slope, f
 bool is_ground(uint8_t label) noexcept { return label == static_cast<uint8_t>(PointLabel::kGround); }
 bool blocks_road(uint8_t label) noexcept { return label == static_cast<uint8_t>(PointLabel::kObstacle); }
 
-// Per lane, |z_a - z_b| > slope * horizontal distance + tolerance for a = centre + lane, b = other + lane (too_steep
-// for kAngleLanes pixels at once, the same operations).
-std::array<bool, kAngleLanes> run_too_steep(const PointsView& p, std::size_t centre, std::size_t other, float slope,
-                                            float tolerance_m) noexcept {
-  std::array<bool, kAngleLanes> steep{};
 #if defined(__SSE2__)
-  const __m128 vslope = _mm_set1_ps(slope), vtol = _mm_set1_ps(tolerance_m), sign = _mm_set1_ps(-0.0f);
-  for (std::size_t half = 0; half < steep.size(); half += 4) {
-    const std::size_t a = centre + half, b = other + half;
-    const __m128 dx = _mm_sub_ps(_mm_loadu_ps(p.x.data() + a), _mm_loadu_ps(p.x.data() + b));
-    const __m128 dy = _mm_sub_ps(_mm_loadu_ps(p.y.data() + a), _mm_loadu_ps(p.y.data() + b));
-    const __m128 dz = _mm_andnot_ps(sign, _mm_sub_ps(_mm_loadu_ps(p.z.data() + a), _mm_loadu_ps(p.z.data() + b)));
-    const __m128 limit = _mm_add_ps(_mm_mul_ps(vslope, _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)))), vtol);
-    const int bits = _mm_movemask_ps(_mm_cmpgt_ps(dz, limit));
-    for (std::size_t lane = 0; lane < 4; ++lane) steep[half + lane] = ((bits >> lane) & 1) != 0;
-  }
-#else
-  for (std::size_t lane = 0; lane < steep.size(); ++lane) steep[lane] = too_steep(p, centre + lane, other + lane, slope, tolerance_m);
-#endif
-  return steep;
+// Four lanes of the tests of road_candidates on pixels a .. a + 3 and their neighbours b .. b + 3 (one more beam, or
+// one more column): all-ones where the test holds, the operations of too_steep / squared_distance per lane.
+__m128 too_steep4(const PointsView& p, std::size_t a, std::size_t b, __m128 slope, __m128 tolerance) noexcept {
+  const __m128 sign = _mm_set1_ps(-0.0f);
+  const __m128 dx = _mm_sub_ps(_mm_loadu_ps(p.x.data() + a), _mm_loadu_ps(p.x.data() + b));
+  const __m128 dy = _mm_sub_ps(_mm_loadu_ps(p.y.data() + a), _mm_loadu_ps(p.y.data() + b));
+  const __m128 dz = _mm_andnot_ps(sign, _mm_sub_ps(_mm_loadu_ps(p.z.data() + a), _mm_loadu_ps(p.z.data() + b)));
+  const __m128 limit = _mm_add_ps(_mm_mul_ps(slope, _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)))), tolerance);
+  return _mm_cmpgt_ps(dz, limit);
 }
 
+__m128 near4(const PointsView& p, std::size_t a, std::size_t b) noexcept {
+  const __m128 dx = _mm_sub_ps(_mm_loadu_ps(p.x.data() + a), _mm_loadu_ps(p.x.data() + b));
+  const __m128 dy = _mm_sub_ps(_mm_loadu_ps(p.y.data() + a), _mm_loadu_ps(p.y.data() + b));
+  const __m128 dz = _mm_sub_ps(_mm_loadu_ps(p.z.data() + a), _mm_loadu_ps(p.z.data() + b));
+  const __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
+  return _mm_cmple_ps(d2, _mm_set1_ps(kEq8ReachM * kEq8ReachM));
+}
+
+// All-ones lanes where label[j + lane] == value, lanes 0..3.
+__m128 label_is4(const uint8_t* label, uint8_t value) noexcept {
+  int32_t bytes = 0;
+  std::memcpy(&bytes, label, sizeof bytes);
+  const __m128i zero = _mm_setzero_si128();
+  const __m128i wide = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128(bytes), zero), zero);
+  return _mm_castsi128_ps(_mm_cmpeq_epi32(wide, _mm_set1_epi32(value)));
+}
+#endif
+
 // The Eq. 8 and slope tests of road_candidates for the kAngleLanes pixels i0 .. of one row (columns inside the row,
-// so their left / right neighbours need no wrap).
-std::array<bool, kAngleLanes> run_ground_tests(const PointsView& p, std::span<const uint8_t> label, std::size_t i0,
-                                               std::size_t ucols, bool has_up, bool has_down, float slope,
-                                               float tolerance_m) noexcept {
-  std::array<bool, kAngleLanes> keep{};
-  std::array<bool, kAngleLanes> steep_up{}, steep_down{};
-  if (has_up) steep_up = run_too_steep(p, i0, i0 + ucols, slope, tolerance_m);
-  if (has_down) steep_down = run_too_steep(p, i0, i0 - ucols, slope, tolerance_m);
-  for (std::size_t lane = 0; lane < keep.size(); ++lane) {
+// so their left / right neighbours need no wrap): bit lane set where the pixel passes.
+unsigned run_ground_tests(const PointsView& p, std::span<const uint8_t> label, std::size_t i0, std::size_t ucols,
+                          bool has_up, bool has_down, float slope, float tolerance_m) noexcept {
+  unsigned keep = 0;
+#if defined(__SSE2__)
+  const auto obstacle = static_cast<uint8_t>(PointLabel::kObstacle), ground = static_cast<uint8_t>(PointLabel::kGround);
+  const __m128 vslope = _mm_set1_ps(slope), vtol = _mm_set1_ps(tolerance_m);
+  for (std::size_t half = 0; half < static_cast<std::size_t>(kAngleLanes); half += 4) {
+    const std::size_t i = i0 + half;
+    // Eq. 8 neighbours only count within kEq8ReachM (see road_candidates).
+    __m128 blocked = _mm_or_ps(_mm_and_ps(label_is4(label.data() + i - 1, obstacle), near4(p, i, i - 1)),
+                               _mm_and_ps(label_is4(label.data() + i + 1, obstacle), near4(p, i, i + 1)));
+    __m128 steep = _mm_setzero_ps();
+    if (has_up) {
+      blocked = _mm_or_ps(blocked, _mm_and_ps(label_is4(label.data() + i + ucols, obstacle), near4(p, i, i + ucols)));
+      steep = _mm_and_ps(label_is4(label.data() + i + ucols, ground), too_steep4(p, i, i + ucols, vslope, vtol));
+    }
+    if (has_down) {
+      blocked = _mm_or_ps(blocked, _mm_and_ps(label_is4(label.data() + i - ucols, obstacle), near4(p, i, i - ucols)));
+      steep = _mm_or_ps(steep, _mm_and_ps(label_is4(label.data() + i - ucols, ground), too_steep4(p, i, i - ucols, vslope, vtol)));
+    }
+    keep |= static_cast<unsigned>(~_mm_movemask_ps(_mm_or_ps(blocked, steep)) & 0xf) << half;
+  }
+#else
+  for (std::size_t lane = 0; lane < static_cast<std::size_t>(kAngleLanes); ++lane) {
     const std::size_t i = i0 + lane;
     const uint8_t up = has_up ? label[i + ucols] : uint8_t{0};
     const uint8_t down = has_down ? label[i - ucols] : uint8_t{0};
-    // Eq. 8 neighbours only count within kEq8ReachM (see road_candidates).
     const auto near = [&](std::size_t j) noexcept { return squared_distance(p, i, j) <= kEq8ReachM * kEq8ReachM; };
     const bool blocked = (blocks_road(up) && near(i + ucols)) || (blocks_road(down) && near(i - ucols)) ||
                          (blocks_road(label[i - 1]) && near(i - 1)) || (blocks_road(label[i + 1]) && near(i + 1));
-    const bool steep = (is_ground(up) && steep_up[lane]) || (is_ground(down) && steep_down[lane]);
-    keep[lane] = !blocked && !steep;
+    const bool steep = (is_ground(up) && too_steep(p, i, i + ucols, slope, tolerance_m)) ||
+                       (is_ground(down) && too_steep(p, i, i - ucols, slope, tolerance_m));
+    if (!blocked && !steep) keep |= 1u << lane;
   }
+#endif
   return keep;
 }
 
 // road_candidates for the eight ground pixels i0 .. i0 + 7 (ground-point index k0 ..) of a run of ground columns
 // that extends window * step columns beyond them on both sides: the left / right neighbours are k -+ step * (n + 1),
 // so their gaps are offset loads of gap_prev / gap_next. `keep` holds the results of run_ground_tests.
-void regular_run(std::size_t i0, int k0, int step, int window, float s_d_limit, std::array<bool, kAngleLanes> keep,
+void regular_run(std::size_t i0, int k0, int step, int window, float s_d_limit, unsigned keep,
                  std::span<const float> gap_prev, std::span<const float> gap_next, AngleQueue& angles) noexcept {
-  bool any = false;
-  for (bool k : keep) any = any || k;
-  if (!any) return;
-  GapBatch gaps;
-  const int n_gaps = window - 1;  // gaps between the window neighbours of one side
-  for (int k = 0; k < n_gaps; ++k) {
-    const auto uk = static_cast<std::size_t>(k);
-    const int off = step * (k + 1);
-    const float* left = gap_prev.data() + (k0 - off);
-    const float* right = gap_next.data() + (k0 + off);
-    std::copy_n(left, kAngleLanes, gaps.left[uk].begin());
-    std::copy_n(right, kAngleLanes, gaps.right[uk].begin());
-  }
+  if (keep == 0) return;
   AngleSums s_d;
-  side_deviations(gaps, n_gaps, s_d);
-  any = false;
-  for (std::size_t lane = 0; lane < keep.size(); ++lane) {
-    keep[lane] = keep[lane] && s_d[lane] < s_d_limit;
-    any = any || keep[lane];
+  const auto k = static_cast<std::size_t>(k0);
+  // window - 1 gaps between the window neighbours of one side
+  run_side_deviations(gap_prev.data() + k, gap_next.data() + k, step, window - 1, s_d);
+  keep &= lanes_below(s_d, s_d_limit);
+  if (keep != 0) angles.push_run(i0, step, window, keep);
+}
+
+// The ground columns of one row in order into `column` (row.size() entries); returns their number.
+int ground_columns(std::span<const uint8_t> row, std::span<int32_t> column) noexcept {
+  const int cols = static_cast<int>(row.size());
+  int m = 0, c = 0;
+#if defined(__SSE2__)
+  // Sixteen ground pixels in a row are sixteen consecutive columns.
+  const __m128i ground = _mm_set1_epi8(static_cast<char>(PointLabel::kGround));
+  const __m128i lane = _mm_setr_epi32(0, 1, 2, 3);
+  for (; c + 16 <= cols; c += 16) {
+    const __m128i labels = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row.data() + c));
+    auto mask = static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(labels, ground)));
+    if (mask != 0xffffu) {
+      for (; mask != 0; mask &= mask - 1) column[static_cast<std::size_t>(m++)] = c + std::countr_zero(mask);
+      continue;
+    }
+    for (int q = 0; q < 16; q += 4) {
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(column.data() + m + q), _mm_add_epi32(_mm_set1_epi32(c + q), lane));
+    }
+    m += 16;
   }
-  if (any) angles.push_run(i0, step, window, keep);
+#endif
+  for (; c < cols; ++c) {
+    // Written for every column, kept for ground ones (no branch; m <= c, so the entry exists).
+    column[static_cast<std::size_t>(m)] = c;
+    m += is_ground(row[static_cast<std::size_t>(c)]) ? 1 : 0;
+  }
+  return m;
+}
+
+// gap[j] = squared distance from pixel i + j to pixel i + j + step, j < 4 (the operations of squared_distance).
+void contiguous_gaps4(const PointsView& p, std::size_t i, int step, float* gap) noexcept {
+  const auto s = static_cast<std::size_t>(step);
+#if defined(__SSE2__)
+  const __m128 dx = _mm_sub_ps(_mm_loadu_ps(p.x.data() + i), _mm_loadu_ps(p.x.data() + i + s));
+  const __m128 dy = _mm_sub_ps(_mm_loadu_ps(p.y.data() + i), _mm_loadu_ps(p.y.data() + i + s));
+  const __m128 dz = _mm_sub_ps(_mm_loadu_ps(p.z.data() + i), _mm_loadu_ps(p.z.data() + i + s));
+  _mm_storeu_ps(gap, _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz)));
+#else
+  for (std::size_t j = 0; j < 4; ++j) gap[j] = squared_distance(p, i + j, i + j + s);
+#endif
+}
+
+// Stride-1 gaps of one beam: gap_next[k] = distance from ground point k to k + 1, gap_prev[k] = from k to k - 1
+// (circular; the same pair in the same order as gap_next[k - 1]). `column` holds the beam's m >= 2 ground columns.
+void stride_one_gaps(const PointsView& p, std::size_t row0, std::span<const int32_t> column, std::span<float> gap_next,
+                     std::span<float> gap_prev) noexcept {
+  const std::size_t m = column.size();
+  std::size_t k = 0;
+  // Four ground points in five consecutive columns: their pixels and successors are plain loads.
+  while (k + 4 < m) {
+    if (column[k + 4] - column[k] == 4) {
+      contiguous_gaps4(p, row0 + static_cast<std::size_t>(column[k]), 1, gap_next.data() + k);
+      k += 4;
+    } else {
+      gap_next[k] = squared_distance(p, row0 + static_cast<std::size_t>(column[k]), row0 + static_cast<std::size_t>(column[k + 1]));
+      ++k;
+    }
+  }
+  for (; k < m; ++k) {
+    const std::size_t nk = k + 1 == m ? 0 : k + 1;
+    gap_next[k] = squared_distance(p, row0 + static_cast<std::size_t>(column[k]), row0 + static_cast<std::size_t>(column[nk]));
+  }
+  // Squared above, rooted here in one vector pass (the same correctly rounded square root as distance()).
+  sqrt_in_place(gap_next.first(m));
+  gap_prev[0] = gap_next[m - 1];
+  std::copy_n(gap_next.begin(), m - 1, gap_prev.begin() + 1);
 }
 
 }  // namespace
@@ -309,10 +390,7 @@ int road_candidates(const PointsView& points, std::span<const uint8_t> point_lab
   AngleQueue angles(points, params.angle_threshold_rad, candidate);
   for (int r = 0; r < rows; ++r) {
     const std::size_t row0 = static_cast<std::size_t>(r) * ucols;
-    int m = 0;
-    for (int c = 0; c < cols; ++c) {
-      if (is_ground(point_label[row0 + static_cast<std::size_t>(c)])) column[static_cast<std::size_t>(m++)] = c;
-    }
+    const int m = ground_columns(point_label.subspan(row0, ucols), column);
     if (m < 2) continue;
     const int step = stride.empty() ? 1 : std::clamp(stride[static_cast<std::size_t>(r)], 1, kMaxNeighbourStride);
     const int span_cols = window * step;  // neighbours lie within this many columns of the pixel
@@ -320,32 +398,61 @@ int road_candidates(const PointsView& points, std::span<const uint8_t> point_lab
     const auto col_of = [&](int q) noexcept {
       return q < m ? column[static_cast<std::size_t>(q)] : column[static_cast<std::size_t>(q - m)] + cols;
     };
-    for (int k = 0, q = 1; k < m; ++k) {
-      if (q <= k) q = k + 1;
-      const int ck = column[static_cast<std::size_t>(k)];
-      while (q < k + m && col_of(q) - ck < step) ++q;
-      const int nk = q < k + m ? (q < m ? q : q - m) : -1;
-      next[static_cast<std::size_t>(k)] = nk;
-      // Squared here, rooted below in one vector pass (the same correctly rounded square root as distance()).
-      gap_next[static_cast<std::size_t>(k)] =
-          nk >= 0 ? squared_distance(points, row0 + static_cast<std::size_t>(ck),
-                                     row0 + static_cast<std::size_t>(column[static_cast<std::size_t>(nk)]))
-                  : 0.0f;
-    }
-    sqrt_in_place(gap_next.first(static_cast<std::size_t>(m)));
-    for (int k = m - 1, q = m - 2 + m; k >= 0; --k) {
-      // Walk down from k + m - 1 (the previous lap) in the doubled index space.
-      if (q >= k + m) q = k + m - 1;
-      const int ck = column[static_cast<std::size_t>(k)] + cols;
-      while (q > k && ck - col_of(q) < step) --q;
-      const int pk = q > k ? (q < m ? q : q - m) : -1;
-      prev[static_cast<std::size_t>(k)] = pk;
-      if (pk >= 0 && next[static_cast<std::size_t>(pk)] == k) {
-        // The same pair, in the same order, as the forward gap of pk (always so for stride 1).
-        gap_prev[static_cast<std::size_t>(k)] = gap_next[static_cast<std::size_t>(pk)];
-      } else if (pk >= 0) {
-        gap_prev[static_cast<std::size_t>(k)] =
-            distance(points, row0 + static_cast<std::size_t>(column[static_cast<std::size_t>(pk)]), row0 + static_cast<std::size_t>(ck - cols));
+    if (step == 1) {
+      // Stride 1: the next / previous ground point is the neighbour in `column` (circular) and the backward gap of
+      // a point is the forward gap of its predecessor; next / prev stay unused (the chains below are index
+      // arithmetic).
+      stride_one_gaps(points, row0, column.first(static_cast<std::size_t>(m)), gap_next, gap_prev);
+    } else {
+      for (int k = 0, q = 1; k < m; ++k) {
+        // Four ground points whose columns and the step columns after them are all ground: the next ones are
+        // k + step, four plain loads apart (q = the last of them, a valid start for the search of k + 4).
+        if (k + 3 + step < m && column[static_cast<std::size_t>(k + 3 + step)] - column[static_cast<std::size_t>(k)] == 3 + step) {
+          contiguous_gaps4(points, row0 + static_cast<std::size_t>(column[static_cast<std::size_t>(k)]), step,
+                           gap_next.data() + k);
+          for (int j = 0; j < 4; ++j) next[static_cast<std::size_t>(k + j)] = k + j + step;
+          k += 3;
+          q = k + step;
+          continue;
+        }
+        if (q <= k) q = k + 1;
+        const int ck = column[static_cast<std::size_t>(k)];
+        while (q < k + m && col_of(q) - ck < step) ++q;
+        const int nk = q < k + m ? (q < m ? q : q - m) : -1;
+        next[static_cast<std::size_t>(k)] = nk;
+        // Squared here, rooted below in one vector pass (the same correctly rounded square root as distance()).
+        gap_next[static_cast<std::size_t>(k)] =
+            nk >= 0 ? squared_distance(points, row0 + static_cast<std::size_t>(ck),
+                                       row0 + static_cast<std::size_t>(column[static_cast<std::size_t>(nk)]))
+                    : 0.0f;
+      }
+      sqrt_in_place(gap_next.first(static_cast<std::size_t>(m)));
+      for (int k = m - 1, q = m - 2 + m; k >= 0; --k) {
+        // Four ground points k - 3 .. k whose step columns before are all ground: the previous ones are k - step
+        // (q = the last of them in the doubled index space, a valid start for the search of k - 4), with the
+        // forward gaps of those.
+        if (k - 3 - step >= 0 && column[static_cast<std::size_t>(k)] - column[static_cast<std::size_t>(k - 3 - step)] == 3 + step) {
+          for (int j = k - 3; j <= k; ++j) {
+            prev[static_cast<std::size_t>(j)] = j - step;
+            gap_prev[static_cast<std::size_t>(j)] = gap_next[static_cast<std::size_t>(j - step)];
+          }
+          k -= 3;
+          q = k - step + m;
+          continue;
+        }
+        // Walk down from k + m - 1 (the previous lap) in the doubled index space.
+        if (q >= k + m) q = k + m - 1;
+        const int ck = column[static_cast<std::size_t>(k)] + cols;
+        while (q > k && ck - col_of(q) < step) --q;
+        const int pk = q > k ? (q < m ? q : q - m) : -1;
+        prev[static_cast<std::size_t>(k)] = pk;
+        if (pk >= 0 && next[static_cast<std::size_t>(pk)] == k) {
+          // The same pair, in the same order, as the forward gap of pk (always so for stride 1).
+          gap_prev[static_cast<std::size_t>(k)] = gap_next[static_cast<std::size_t>(pk)];
+        } else if (pk >= 0) {
+          gap_prev[static_cast<std::size_t>(k)] =
+              distance(points, row0 + static_cast<std::size_t>(column[static_cast<std::size_t>(pk)]), row0 + static_cast<std::size_t>(ck - cols));
+        }
       }
     }
     // Integer modulo is slow on this path: indices wrap by one compare instead.
@@ -399,8 +506,26 @@ int road_candidates(const PointsView& points, std::span<const uint8_t> point_lab
       int n_left = 0, n_right = 0;
       if (step == 1) {
         // Stride 1: the next / previous ground point is the neighbour in `column` (circular), so the chains are
-        // index arithmetic rather than dependent loads of next / prev.
-        for (int kk = k; n_left < window;) {
+        // index arithmetic rather than dependent loads of next / prev. Away from both ends of `column` (most
+        // pixels) the indices and column distances need no wrap.
+        const bool interior = k >= window && k + window < m;
+        if (interior) {
+          for (int j = 1; j <= window; ++j) {
+            const int col = column[static_cast<std::size_t>(k - j)];
+            if (c - col > span_cols) break;
+            left[static_cast<std::size_t>(n_left)] = static_cast<int32_t>(row0) + col;
+            left_gaps[static_cast<std::size_t>(n_left)] = gap_prev[static_cast<std::size_t>(k - j)];
+            ++n_left;
+          }
+          for (int j = 1; j <= window; ++j) {
+            const int col = column[static_cast<std::size_t>(k + j)];
+            if (col - c > span_cols) break;
+            right[static_cast<std::size_t>(n_right)] = static_cast<int32_t>(row0) + col;
+            right_gaps[static_cast<std::size_t>(n_right)] = gap_next[static_cast<std::size_t>(k + j)];
+            ++n_right;
+          }
+        }
+        for (int kk = k; !interior && n_left < window;) {
           kk = kk == 0 ? m - 1 : kk - 1;
           if (kk == k) break;
           const int col = column[static_cast<std::size_t>(kk)];
@@ -409,7 +534,7 @@ int road_candidates(const PointsView& points, std::span<const uint8_t> point_lab
           left_gaps[static_cast<std::size_t>(n_left)] = gap_prev[static_cast<std::size_t>(kk)];
           ++n_left;
         }
-        for (int kk = k; n_right < window;) {
+        for (int kk = k; !interior && n_right < window;) {
           kk = kk + 1 == m ? 0 : kk + 1;
           if (kk == k) break;
           const int col = column[static_cast<std::size_t>(kk)];

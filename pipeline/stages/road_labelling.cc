@@ -1,9 +1,15 @@
 #include "pipeline/stages/road_labelling.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace drivable::pipeline {
 namespace {
@@ -74,42 +80,256 @@ float blind_radius(float lowest_elevation_deg, float height_m, float margin_m, f
   return flat_ground_distance(lowest_elevation_deg, height_m, max_distance_m) + margin_m;
 }
 
+namespace {
+
+// Two range-map neighbours (heights in metres) are close enough to be connected (kMaxLinkStepM).
+bool close_heights(float a, float b, float max_step_m) noexcept { return std::fabs(a - b) <= max_step_m; }
+
+// Per-pixel link bits of up to 64 consecutive pixels of one row (bit j = column c0 + j): candidate; linked to the
+// pixel before in the row (h); linked to the pixel below (v); the pixel below linked to the one before it (hb).
+struct LinkBits {
+  uint64_t candidate = 0, h = 0, v = 0, hb = 0;
+};
+
+void scalar_link_bits(std::span<const uint8_t> cand, std::span<const float> z, float step, std::size_t i, bool first,
+                      bool has_below, std::size_t ucols, int bit, LinkBits& b) noexcept {
+  if (!cand[i]) return;
+  const uint64_t one = uint64_t{1} << bit;
+  b.candidate |= one;
+  if (!first && cand[i - 1] && close_heights(z[i], z[i - 1], step)) b.h |= one;
+  if (!has_below) return;
+  const std::size_t below = i - ucols;
+  if (cand[below] && close_heights(z[i], z[below], step)) b.v |= one;
+  if (!first && cand[below] && cand[below - 1] && close_heights(z[below - 1], z[below], step)) b.hb |= one;
+}
+
+#if defined(__SSE2__)
+// Bit j set where bytes[j] != 0, j < 16.
+unsigned nonzero16(const uint8_t* bytes) noexcept {
+  const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bytes));
+  return ~static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(v, _mm_setzero_si128()))) & 0xffffu;
+}
+
+// Bit j set where |a[j] - b[j]| <= step, j < 16 (the operations of close_heights).
+unsigned close16(const float* a, const float* b, __m128 step) noexcept {
+  const __m128 sign = _mm_set1_ps(-0.0f);
+  unsigned bits = 0;
+  for (int q = 0; q < 16; q += 4) {
+    const __m128 d = _mm_andnot_ps(sign, _mm_sub_ps(_mm_loadu_ps(a + q), _mm_loadu_ps(b + q)));
+    bits |= static_cast<unsigned>(_mm_movemask_ps(_mm_cmple_ps(d, step))) << q;
+  }
+  return bits;
+}
+
+// scalar_link_bits for sixteen pixels i .. i + 15 of one row that have a pixel before them in the row.
+void link_bits16(std::span<const uint8_t> cand, std::span<const float> z, __m128 step, std::size_t i, bool has_below,
+                 std::size_t ucols, int bit, LinkBits& b) noexcept {
+  const unsigned c = nonzero16(cand.data() + i);
+  const unsigned h = c & nonzero16(cand.data() + i - 1) & close16(z.data() + i, z.data() + i - 1, step);
+  b.candidate |= uint64_t{c} << bit;
+  b.h |= uint64_t{h} << bit;
+  if (!has_below) return;
+  const std::size_t below = i - ucols;
+  const unsigned cb = nonzero16(cand.data() + below);
+  const unsigned v = c & cb & close16(z.data() + i, z.data() + below, step);
+  const unsigned hb = cb & nonzero16(cand.data() + below - 1) & close16(z.data() + below - 1, z.data() + below, step);
+  b.v |= uint64_t{v} << bit;
+  b.hb |= uint64_t{hb} << bit;
+}
+#endif
+
+// Link bits of columns c0 .. c0 + count - 1 (count <= 64) of row r; without `vertical`, only candidate and h.
+LinkBits link_bits(std::span<const uint8_t> cand, std::span<const float> z, float step, int r, int cols, int c0,
+                   int count, bool vertical = true) noexcept {
+  const bool has_below = vertical && r > 0;
+  LinkBits b;
+  const auto ucols = static_cast<std::size_t>(cols);
+  const std::size_t row0 = static_cast<std::size_t>(r) * ucols;
+  int j = 0;
+#if defined(__SSE2__)
+  const __m128 vstep = _mm_set1_ps(step);
+  for (; j + 16 <= count; j += 16) {
+    if (c0 + j == 0) {  // the row's first pixel has no pixel before it: per pixel
+      for (int q = j; q < j + 16; ++q) {
+        scalar_link_bits(cand, z, step, row0 + static_cast<std::size_t>(c0 + q), c0 + q == 0, has_below, ucols, q, b);
+      }
+      continue;
+    }
+    link_bits16(cand, z, vstep, row0 + static_cast<std::size_t>(c0 + j), has_below, ucols, j, b);
+  }
+#endif
+  for (; j < count; ++j) {
+    scalar_link_bits(cand, z, step, row0 + static_cast<std::size_t>(c0 + j), c0 + j == 0, has_below, ucols, j, b);
+  }
+  return b;
+}
+
+// Calls f(first, end, starts) for every run segment of a block (count pixels, link bits b): bits first .. end - 1
+// are candidates of one run (every bit after the first has h); `starts` is false for a segment that continues the
+// run of the block before.
+template <typename F>
+void for_each_segment(const LinkBits& b, int count, F f) noexcept {
+  for (uint64_t rest = b.candidate; rest != 0;) {
+    const int first = std::countr_zero(rest);
+    const uint64_t beyond = first == 63 ? 0 : ~b.h & (~uint64_t{0} << (first + 1));
+    const int end = beyond == 0 ? count : std::min(count, std::countr_zero(beyond));
+    f(first, end, ((b.h >> first) & 1u) == 0);
+    rest = end >= 64 ? 0 : rest & (~uint64_t{0} << end);
+  }
+}
+
+// The union-find forest of the candidates' 4-connected components (links as keep_large_components). A row is taken
+// one run of horizontally linked candidates at a time: every pixel of a run points straight at the run's first
+// pixel, so only the links to the row below and the wrap link need unions, and a link down is skipped when the
+// previous pixel of the run is linked down and the pixel below is linked to the one before it (already one set).
+// The links are bit masks of 64 pixels. parent[x] <= x throughout (unite keeps the smaller root), which
+// flatten_and_count relies on. Entries of pixels that are not candidates are not written.
+void link_components(std::span<const uint8_t> candidate, std::span<const float> z, float max_step_m, int rows,
+                     int cols, std::span<int32_t> parent) noexcept {
+  const auto ucols = static_cast<std::size_t>(cols);
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t row0 = static_cast<std::size_t>(r) * ucols;
+    int32_t start = -1;      // first pixel of the current run
+    uint64_t down_carry = 0;  // v of the block's previous pixel
+    for (int c0 = 0; c0 < cols; c0 += 64) {
+      const int count = std::min(64, cols - c0);
+      const LinkBits b = link_bits(candidate, z, max_step_m, r, cols, c0, count);
+      const auto base = static_cast<int32_t>(row0) + c0;
+      for_each_segment(b, count, [&](int first, int end, bool starts) noexcept {
+        if (starts) start = base + first;
+        std::fill(parent.begin() + base + first, parent.begin() + base + end, start);
+      });
+      const uint64_t previous_down = (b.v << 1) | down_carry;
+      for (uint64_t need = b.v & ~(b.h & previous_down & b.hb); need != 0; need &= need - 1) {
+        const int32_t i = base + std::countr_zero(need);
+        unite(parent, parent[static_cast<std::size_t>(i)], i - cols);
+      }
+      down_carry = b.v >> 63;
+    }
+    const std::size_t last = row0 + ucols - 1;
+    if (cols > 1 && candidate[row0] && candidate[last] && close_heights(z[last], z[row0], max_step_m)) {
+      unite(parent, static_cast<int32_t>(row0), static_cast<int32_t>(last));
+    }
+  }
+}
+
+// size[root] counts the pixels of a component; the anchor flags ride in its high bits, and the sign bit marks a
+// component that is kept.
+constexpr int32_t kAnchored = 1 << 30, kAhead = 1 << 29, kCount = kAhead - 1;
+constexpr int32_t kKept = std::numeric_limits<int32_t>::min();
+
+// The anchors of up to 64 consecutive points (bit j = pixel i0 + j; metres, vehicle frame; a point beyond the
+// radius anchors nothing): near (|z| <= band) and ahead (the corridor test), as ComponentAnchor describes.
+struct AnchorBits {
+  uint64_t near = 0, ahead = 0;
+};
+
+AnchorBits anchor_bits(const PointsView& points, const ComponentAnchor& anchor, std::size_t i0, int count) noexcept {
+  const float r2 = anchor.radius_m * anchor.radius_m;
+  AnchorBits a;
+  int j = 0;
+#if defined(__SSE2__)
+  // The scalar tests below, four points at a time with the same operations.
+  const __m128 sign = _mm_set1_ps(-0.0f), vr2 = _mm_set1_ps(r2), band = _mm_set1_ps(anchor.band_m);
+  const __m128 half_width = _mm_set1_ps(anchor.corridor_half_width_m), grade = _mm_set1_ps(anchor.corridor_grade);
+  for (; j + 4 <= count; j += 4) {
+    const std::size_t i = i0 + static_cast<std::size_t>(j);
+    const __m128 x = _mm_loadu_ps(points.x.data() + i), y = _mm_loadu_ps(points.y.data() + i);
+    const __m128 az = _mm_andnot_ps(sign, _mm_loadu_ps(points.z.data() + i));
+    const __m128 near = _mm_cmpngt_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), vr2);
+    const __m128 ahead = _mm_and_ps(
+        near, _mm_and_ps(_mm_cmple_ps(_mm_andnot_ps(sign, y), half_width),
+                         _mm_cmple_ps(az, _mm_add_ps(band, _mm_mul_ps(grade, _mm_andnot_ps(sign, x))))));
+    a.near |= uint64_t{static_cast<unsigned>(_mm_movemask_ps(_mm_and_ps(near, _mm_cmple_ps(az, band))))} << j;
+    a.ahead |= uint64_t{static_cast<unsigned>(_mm_movemask_ps(ahead))} << j;
+  }
+#endif
+  for (; j < count; ++j) {
+    const std::size_t i = i0 + static_cast<std::size_t>(j);
+    const float x = points.x[i], y = points.y[i], z = points.z[i];
+    if (x * x + y * y > r2) continue;
+    if (std::fabs(z) <= anchor.band_m) a.near |= uint64_t{1} << j;
+    if (std::fabs(y) <= anchor.corridor_half_width_m && std::fabs(z) <= anchor.band_m + anchor.corridor_grade * std::fabs(x))
+      a.ahead |= uint64_t{1} << j;
+  }
+  return a;
+}
+
+// Bits first .. end - 1 (end <= 64).
+uint64_t bit_range(int first, int end) noexcept {
+  const uint64_t below_end = end >= 64 ? ~uint64_t{0} : (uint64_t{1} << end) - 1;
+  return below_end & (~uint64_t{0} << first);
+}
+
+// One run at a time in index order (the runs of link_components, found again from the same link bits): points
+// every run start at its root (a root is the first run start of its set met in index order, and every other run
+// start's parent is an earlier run start already pointed at its root) and accumulates size[root] (pixels and
+// anchor flags). Consecutive runs of one component are summed locally and added once. Entries of `size` other than
+// the roots' are not written; pixels that are not run starts keep pointing at their run's start.
+void flatten_and_count(std::span<const uint8_t> candidate, const PointsView& points, float max_step_m, int rows,
+                       int cols, const ComponentAnchor& anchor, std::span<int32_t> parent, std::span<int32_t> size) noexcept {
+  int32_t current = -1, pixels = 0;  // the component being summed
+  int32_t flags = 0;                 // anchor flags of its pixels
+  const auto flush = [&]() noexcept {
+    if (current < 0) return;
+    int32_t& s = size[static_cast<std::size_t>(current)];
+    s = (s + pixels) | flags;
+  };
+  for (int r = 0; r < rows; ++r) {
+    for (int c0 = 0; c0 < cols; c0 += 64) {
+      const int count = std::min(64, cols - c0);
+      const LinkBits b = link_bits(candidate, points.z, max_step_m, r, cols, c0, count, false);
+      if (b.candidate == 0) continue;
+      const std::size_t base = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c0);
+      const AnchorBits a = anchor_bits(points, anchor, base, count);
+      for_each_segment(b, count, [&](int first, int end, bool starts) noexcept {
+        if (starts) {
+          const std::size_t s = base + static_cast<std::size_t>(first);
+          const int32_t p = parent[s];
+          int32_t root = p;
+          if (static_cast<std::size_t>(p) == s) {
+            size[s] = 0;
+          } else {
+            root = parent[static_cast<std::size_t>(p)];
+            parent[s] = root;
+          }
+          if (root != current) {
+            flush();
+            current = root;
+            pixels = 0;
+            flags = 0;
+          }
+        }
+        const uint64_t m = bit_range(first, end);
+        pixels += end - first;
+        flags |= ((a.near & m) != 0 ? kAnchored : 0) | ((a.ahead & m) != 0 ? kAhead : 0);
+      });
+    }
+  }
+  flush();
+}
+
+}  // namespace
+
 int keep_large_components(std::span<const uint8_t> candidate, const PointsView& points, float max_step_m, int rows,
                           int cols, int min_pixels, const ComponentAnchor& anchor, std::span<int32_t> parent,
                           std::span<int32_t> size, std::span<uint8_t> road) noexcept {
-  const std::span<const float> z = points.z;
-  const auto linked = [&](int32_t a, int32_t b) noexcept {
-    return candidate[static_cast<std::size_t>(b)] &&
-           std::fabs(z[static_cast<std::size_t>(a)] - z[static_cast<std::size_t>(b)]) <= max_step_m;
-  };
   const std::size_t n = candidate.size();
-  for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<int32_t>(i);
-  for (int r = 0; r < rows; ++r) {
-    for (int c = 0; c < cols; ++c) {
-      const int32_t i = r * cols + c;
-      if (!candidate[static_cast<std::size_t>(i)]) continue;
-      const int32_t right = r * cols + (c + 1 == cols ? 0 : c + 1);
-      if (linked(i, right)) unite(parent, i, right);
-      if (r + 1 < rows && linked(i, i + cols)) unite(parent, i, i + cols);
-    }
-  }
-  // size[root] counts the pixels; the anchored flags ride in high bits.
-  constexpr int32_t kAnchored = 1 << 30, kAhead = 1 << 29, kCount = kAhead - 1;
-  std::fill(size.begin(), size.end(), 0);
-  const float r2 = anchor.radius_m * anchor.radius_m;
-  for (std::size_t i = 0; i < n; ++i) {
+  const int map_rows = cols > 0 ? std::min(std::max(rows, 0), static_cast<int>(n / static_cast<std::size_t>(cols))) : 0;
+  const std::size_t grid = static_cast<std::size_t>(map_rows) * static_cast<std::size_t>(std::max(cols, 0));
+  link_components(candidate, points.z, max_step_m, map_rows, cols, parent);
+  flatten_and_count(candidate, points, max_step_m, map_rows, cols, anchor, parent, size);
+  // Pixels past the range map (a longer candidate span) are components of their own.
+  for (std::size_t i = grid; i < n; ++i) {
+    parent[i] = static_cast<int32_t>(i);
     if (!candidate[i]) continue;
-    int32_t& s = size[static_cast<std::size_t>(find_root(parent, static_cast<int32_t>(i)))];
-    ++s;
-    const float x = points.x[i], y = points.y[i], ax = std::fabs(x);
-    if (x * x + y * y > r2) continue;
-    if (std::fabs(z[i]) <= anchor.band_m) s |= kAnchored;
-    if (std::fabs(y) <= anchor.corridor_half_width_m && std::fabs(z[i]) <= anchor.band_m + anchor.corridor_grade * ax)
-      s |= kAhead;
+    const AnchorBits a = anchor_bits(points, anchor, i, 1);
+    size[i] = 1 | (a.near != 0 ? kAnchored : 0) | (a.ahead != 0 ? kAhead : 0);
   }
-  // The strongest anchor any large component has decides which components are kept.
+  // The strongest anchor any large component has decides which components are kept (roots: parent[i] == i).
   int32_t required = 0;
   for (std::size_t i = 0; i < n; ++i) {
+    if (!candidate[i] || static_cast<std::size_t>(parent[i]) != i) continue;
     const int32_t s = size[i];
     if ((s & kCount) < min_pixels) continue;
     if (s & kAhead) {
@@ -118,13 +338,32 @@ int keep_large_components(std::span<const uint8_t> candidate, const PointsView& 
     }
     if (s & kAnchored) required = kAnchored;
   }
-  int kept = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    bool keep = false;
-    if (candidate[i]) {
-      const int32_t s = size[static_cast<std::size_t>(find_root(parent, static_cast<int32_t>(i)))];
-      keep = (s & kCount) >= min_pixels && (s & required) == required;
+  // A root is its component's first pixel: it is decided there, before the other pixels read the decision.
+  const auto kept_root = [&](std::size_t root) noexcept {
+    if (static_cast<std::size_t>(parent[root]) == root) {
+      const int32_t s = size[root];
+      if (s >= 0 && (s & kCount) >= min_pixels && (s & required) == required) size[root] = s | kKept;
     }
+    return size[root] < 0;
+  };
+  int kept = 0;
+  for (int r = 0; r < map_rows; ++r) {
+    bool keep = false;  // the decision of the current run (which may continue into the next block)
+    for (int c0 = 0; c0 < cols; c0 += 64) {
+      const int count = std::min(64, cols - c0);
+      const std::size_t base = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c0);
+      std::fill_n(road.begin() + static_cast<std::ptrdiff_t>(base), count, uint8_t{0});
+      const LinkBits b = link_bits(candidate, points.z, max_step_m, r, cols, c0, count, false);
+      for_each_segment(b, count, [&](int first, int end, bool starts) noexcept {
+        if (starts) keep = kept_root(static_cast<std::size_t>(parent[base + static_cast<std::size_t>(first)]));
+        if (!keep) return;
+        std::fill(road.begin() + static_cast<std::ptrdiff_t>(base) + first, road.begin() + static_cast<std::ptrdiff_t>(base) + end, uint8_t{1});
+        kept += end - first;
+      });
+    }
+  }
+  for (std::size_t i = grid; i < n; ++i) {
+    const bool keep = candidate[i] && kept_root(i);
     road[i] = keep ? 1 : 0;
     kept += keep ? 1 : 0;
   }

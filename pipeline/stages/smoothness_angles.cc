@@ -52,48 +52,85 @@ const bool kAvx2 = detect_avx2();
 
 }  // namespace
 
+namespace {
+
+#if defined(__SSE2__)
+// s_d of four lanes (the one-pixel gap_variance per lane: sum in order, mean, sum of squared deviations in order;
+// sqrt and division are correctly rounded in SSE2 as in scalar code, and min differs from std::min only for NaN,
+// not produced here). left(k) / right(k) load gap k of the four lanes.
+template <typename LoadLeft, typename LoadRight>
+__m128 side_deviation4(int n, LoadLeft left, LoadRight right) noexcept {
+  const __m128 vcount = _mm_set1_ps(static_cast<float>(n));
+  __m128 sum_l = _mm_setzero_ps(), sum_r = _mm_setzero_ps();
+  for (int k = 0; k < n; ++k) {
+    sum_l = _mm_add_ps(sum_l, left(k));
+    sum_r = _mm_add_ps(sum_r, right(k));
+  }
+  const __m128 mean_l = _mm_div_ps(sum_l, vcount), mean_r = _mm_div_ps(sum_r, vcount);
+  __m128 acc_l = _mm_setzero_ps(), acc_r = _mm_setzero_ps();
+  for (int k = 0; k < n; ++k) {
+    const __m128 dl = _mm_sub_ps(left(k), mean_l);
+    const __m128 dr = _mm_sub_ps(right(k), mean_r);
+    acc_l = _mm_add_ps(acc_l, _mm_mul_ps(dl, dl));
+    acc_r = _mm_add_ps(acc_r, _mm_mul_ps(dr, dr));
+  }
+  return _mm_sqrt_ps(_mm_min_ps(_mm_div_ps(acc_l, vcount), _mm_div_ps(acc_r, vcount)));
+}
+#endif
+
+// The portable per-lane s_d (the operations of side_deviation4 in one lane).
+template <typename Load>
+float side_deviation1(int n, Load load) noexcept {
+  const auto count = static_cast<float>(n);
+  float sum_l = 0.0f, sum_r = 0.0f;
+  for (int k = 0; k < n; ++k) {
+    sum_l += load(k, false);
+    sum_r += load(k, true);
+  }
+  const float mean_l = sum_l / count, mean_r = sum_r / count;
+  float acc_l = 0.0f, acc_r = 0.0f;
+  for (int k = 0; k < n; ++k) {
+    const float dl = load(k, false) - mean_l;
+    const float dr = load(k, true) - mean_r;
+    acc_l += dl * dl;
+    acc_r += dr * dr;
+  }
+  return std::sqrt(std::min(acc_l / count, acc_r / count));
+}
+
+}  // namespace
+
 void side_deviations(const GapBatch& batch, int gaps, AngleSums& s_d) noexcept {
   const int n = std::clamp(gaps, 1, kMaxSmoothnessNeighbours);
-  const auto count = static_cast<float>(n);
-  // Per lane the additions run in the order of the one-pixel gap_variance; sqrt and division are correctly rounded
-  // in SSE2 as in scalar code, and min differs from std::min only for NaN (not produced here).
 #if defined(__SSE2__)
-  const __m128 vcount = _mm_set1_ps(count);
   for (std::size_t half = 0; half < static_cast<std::size_t>(kAngleLanes); half += 4) {
-    __m128 sum_l = _mm_setzero_ps(), sum_r = _mm_setzero_ps();
-    for (int k = 0; k < n; ++k) {
-      const auto uk = static_cast<std::size_t>(k);
-      sum_l = _mm_add_ps(sum_l, _mm_load_ps(&batch.left[uk][half]));
-      sum_r = _mm_add_ps(sum_r, _mm_load_ps(&batch.right[uk][half]));
-    }
-    const __m128 mean_l = _mm_div_ps(sum_l, vcount), mean_r = _mm_div_ps(sum_r, vcount);
-    __m128 acc_l = _mm_setzero_ps(), acc_r = _mm_setzero_ps();
-    for (int k = 0; k < n; ++k) {
-      const auto uk = static_cast<std::size_t>(k);
-      const __m128 dl = _mm_sub_ps(_mm_load_ps(&batch.left[uk][half]), mean_l);
-      const __m128 dr = _mm_sub_ps(_mm_load_ps(&batch.right[uk][half]), mean_r);
-      acc_l = _mm_add_ps(acc_l, _mm_mul_ps(dl, dl));
-      acc_r = _mm_add_ps(acc_r, _mm_mul_ps(dr, dr));
-    }
-    const __m128 var = _mm_min_ps(_mm_div_ps(acc_l, vcount), _mm_div_ps(acc_r, vcount));
-    _mm_storeu_ps(&s_d[half], _mm_sqrt_ps(var));
+    const auto left = [&](int k) noexcept { return _mm_load_ps(&batch.left[static_cast<std::size_t>(k)][half]); };
+    const auto right = [&](int k) noexcept { return _mm_load_ps(&batch.right[static_cast<std::size_t>(k)][half]); };
+    _mm_storeu_ps(&s_d[half], side_deviation4(n, left, right));
   }
 #else
   for (std::size_t lane = 0; lane < static_cast<std::size_t>(kAngleLanes); ++lane) {
-    float sum_l = 0.0f, sum_r = 0.0f;
-    for (int k = 0; k < n; ++k) {
-      sum_l += batch.left[static_cast<std::size_t>(k)][lane];
-      sum_r += batch.right[static_cast<std::size_t>(k)][lane];
-    }
-    const float mean_l = sum_l / count, mean_r = sum_r / count;
-    float acc_l = 0.0f, acc_r = 0.0f;
-    for (int k = 0; k < n; ++k) {
-      const float dl = batch.left[static_cast<std::size_t>(k)][lane] - mean_l;
-      const float dr = batch.right[static_cast<std::size_t>(k)][lane] - mean_r;
-      acc_l += dl * dl;
-      acc_r += dr * dr;
-    }
-    s_d[lane] = std::sqrt(std::min(acc_l / count, acc_r / count));
+    s_d[lane] = side_deviation1(n, [&](int k, bool right) noexcept {
+      return (right ? batch.right : batch.left)[static_cast<std::size_t>(k)][lane];
+    });
+  }
+#endif
+}
+
+void run_side_deviations_sse2(const float* left, const float* right, int step, int gaps, AngleSums& s_d) noexcept {
+  const int n = std::clamp(gaps, 1, kMaxSmoothnessNeighbours);
+  const std::ptrdiff_t s = step;
+#if defined(__SSE2__)
+  for (std::ptrdiff_t half = 0; half < kAngleLanes; half += 4) {
+    const auto l = [&](int k) noexcept { return _mm_loadu_ps(left + half - s * (k + 1)); };
+    const auto r = [&](int k) noexcept { return _mm_loadu_ps(right + half + s * (k + 1)); };
+    _mm_storeu_ps(&s_d[static_cast<std::size_t>(half)], side_deviation4(n, l, r));
+  }
+#else
+  for (std::ptrdiff_t lane = 0; lane < kAngleLanes; ++lane) {
+    s_d[static_cast<std::size_t>(lane)] = side_deviation1(n, [&](int k, bool is_right) noexcept {
+      return is_right ? right[lane + s * (k + 1)] : left[lane - s * (k + 1)];
+    });
   }
 #endif
 }
@@ -115,86 +152,224 @@ void angle_sums_scalar(const AngleBatch& batch, int pairs, AngleSums& sums) noex
 }
 
 #if defined(__SSE2__)
+namespace {
+
+struct Sse2Constants {
+  __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f), half = _mm_set1_ps(0.5f);
+  __m128 three_halves = _mm_set1_ps(1.5f), pi = _mm_set1_ps(kPi), sign = _mm_set1_ps(-0.0f);
+  __m128 c0 = _mm_set1_ps(kC0), c1 = _mm_set1_ps(kC1), c2 = _mm_set1_ps(kC2), c3 = _mm_set1_ps(kC3);
+};
+
+// y * (1.5 - 0.5 v y y), the same operation order as inv_sqrt.
+inline __m128 rsqrt_newton_sse2(__m128 v, const Sse2Constants& k) noexcept {
+  const __m128 y = _mm_rsqrt_ps(v);
+  return _mm_mul_ps(y, _mm_sub_ps(k.three_halves, _mm_mul_ps(_mm_mul_ps(_mm_mul_ps(k.half, v), y), y)));
+}
+
+// The angle between a and b in four lanes: the operations of the scalar kernel (fast_acos of the cosine).
+inline __m128 pair_angle_sse2(__m128 vax, __m128 vay, __m128 vaz, __m128 vbx, __m128 vby, __m128 vbz,
+                              const Sse2Constants& k) noexcept {
+  const __m128 na = _mm_add_ps(_mm_add_ps(_mm_mul_ps(vax, vax), _mm_mul_ps(vay, vay)), _mm_mul_ps(vaz, vaz));
+  const __m128 nb = _mm_add_ps(_mm_add_ps(_mm_mul_ps(vbx, vbx), _mm_mul_ps(vby, vby)), _mm_mul_ps(vbz, vbz));
+  const __m128 norms2 = _mm_mul_ps(na, nb);
+  const __m128 dot = _mm_add_ps(_mm_add_ps(_mm_mul_ps(vax, vbx), _mm_mul_ps(vay, vby)), _mm_mul_ps(vaz, vbz));
+  const __m128 has_norm = _mm_cmpgt_ps(norms2, k.zero);
+  // rsqrt of a zero norm (inf) is masked out: cosine 1.
+  const __m128 cosine =
+      _mm_or_ps(_mm_and_ps(has_norm, _mm_mul_ps(dot, rsqrt_newton_sse2(norms2, k))), _mm_andnot_ps(has_norm, k.one));
+  const __m128 a = _mm_min_ps(k.one, _mm_andnot_ps(k.sign, cosine));
+  const __m128 one_minus = _mm_sub_ps(k.one, a);
+  const __m128 root = _mm_and_ps(_mm_cmpgt_ps(one_minus, k.zero), _mm_mul_ps(one_minus, rsqrt_newton_sse2(one_minus, k)));
+  const __m128 poly =
+      _mm_add_ps(k.c0, _mm_mul_ps(a, _mm_add_ps(k.c1, _mm_mul_ps(a, _mm_sub_ps(k.c2, _mm_mul_ps(k.c3, a))))));
+  const __m128 r = _mm_mul_ps(root, poly);
+  const __m128 negative = _mm_cmplt_ps(cosine, k.zero);
+  return _mm_or_ps(_mm_and_ps(negative, _mm_sub_ps(k.pi, r)), _mm_andnot_ps(negative, r));
+}
+
+}  // namespace
+
 void angle_sums_sse2(const AngleBatch& batch, int pairs, AngleSums& sums) noexcept {
   const int n = clamp_pairs(pairs);
-  const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f), half = _mm_set1_ps(0.5f);
-  const __m128 three_halves = _mm_set1_ps(1.5f), pi = _mm_set1_ps(kPi), sign = _mm_set1_ps(-0.0f);
-  const __m128 c0 = _mm_set1_ps(kC0), c1 = _mm_set1_ps(kC1), c2 = _mm_set1_ps(kC2), c3 = _mm_set1_ps(kC3);
-  // y * (1.5 - 0.5 v y y), the same operation order as inv_sqrt.
-  const auto rsqrt = [&](__m128 v) noexcept {
-    const __m128 y = _mm_rsqrt_ps(v);
-    return _mm_mul_ps(y, _mm_sub_ps(three_halves, _mm_mul_ps(_mm_mul_ps(_mm_mul_ps(half, v), y), y)));
-  };
+  const Sse2Constants k;
   for (std::size_t half_lane = 0; half_lane < static_cast<std::size_t>(kAngleLanes); half_lane += 4) {
-    __m128 acc = zero;
-    for (int k = 0; k < n; ++k) {
-      const auto uk = static_cast<std::size_t>(k);
-      const __m128 vax = _mm_load_ps(&batch.ax[uk][half_lane]), vay = _mm_load_ps(&batch.ay[uk][half_lane]);
-      const __m128 vaz = _mm_load_ps(&batch.az[uk][half_lane]), vbx = _mm_load_ps(&batch.bx[uk][half_lane]);
-      const __m128 vby = _mm_load_ps(&batch.by[uk][half_lane]), vbz = _mm_load_ps(&batch.bz[uk][half_lane]);
-      const __m128 na = _mm_add_ps(_mm_add_ps(_mm_mul_ps(vax, vax), _mm_mul_ps(vay, vay)), _mm_mul_ps(vaz, vaz));
-      const __m128 nb = _mm_add_ps(_mm_add_ps(_mm_mul_ps(vbx, vbx), _mm_mul_ps(vby, vby)), _mm_mul_ps(vbz, vbz));
-      const __m128 norms2 = _mm_mul_ps(na, nb);
-      const __m128 dot = _mm_add_ps(_mm_add_ps(_mm_mul_ps(vax, vbx), _mm_mul_ps(vay, vby)), _mm_mul_ps(vaz, vbz));
-      const __m128 has_norm = _mm_cmpgt_ps(norms2, zero);
-      // rsqrt of a zero norm (inf) is masked out: cosine 1.
-      const __m128 cosine = _mm_or_ps(_mm_and_ps(has_norm, _mm_mul_ps(dot, rsqrt(norms2))), _mm_andnot_ps(has_norm, one));
-      const __m128 a = _mm_min_ps(one, _mm_andnot_ps(sign, cosine));
-      const __m128 one_minus = _mm_sub_ps(one, a);
-      const __m128 root = _mm_and_ps(_mm_cmpgt_ps(one_minus, zero), _mm_mul_ps(one_minus, rsqrt(one_minus)));
-      const __m128 poly = _mm_add_ps(c0, _mm_mul_ps(a, _mm_add_ps(c1, _mm_mul_ps(a, _mm_sub_ps(c2, _mm_mul_ps(c3, a))))));
-      const __m128 r = _mm_mul_ps(root, poly);
-      const __m128 negative = _mm_cmplt_ps(cosine, zero);
-      acc = _mm_add_ps(acc, _mm_or_ps(_mm_and_ps(negative, _mm_sub_ps(pi, r)), _mm_andnot_ps(negative, r)));
+    __m128 acc = k.zero;
+    for (int p = 0; p < n; ++p) {
+      const auto up = static_cast<std::size_t>(p);
+      acc = _mm_add_ps(acc, pair_angle_sse2(_mm_load_ps(&batch.ax[up][half_lane]), _mm_load_ps(&batch.ay[up][half_lane]),
+                                            _mm_load_ps(&batch.az[up][half_lane]), _mm_load_ps(&batch.bx[up][half_lane]),
+                                            _mm_load_ps(&batch.by[up][half_lane]), _mm_load_ps(&batch.bz[up][half_lane]), k));
     }
     _mm_storeu_ps(&sums[half_lane], acc);
+  }
+}
+
+void run_angle_sums_sse2(const RunCoordinates& v, int step, int pairs, AngleSums& sums) noexcept {
+  const int n = clamp_pairs(pairs);
+  const Sse2Constants k;
+  for (std::ptrdiff_t half_lane = 0; half_lane < kAngleLanes; half_lane += 4) {
+    const float* x = v.x + half_lane;
+    const float* y = v.y + half_lane;
+    const float* z = v.z + half_lane;
+    const __m128 cx = _mm_loadu_ps(x), cy = _mm_loadu_ps(y), cz = _mm_loadu_ps(z);
+    __m128 acc = k.zero;
+    for (int p = 0; p < n; ++p) {
+      const std::ptrdiff_t off = static_cast<std::ptrdiff_t>(step) * (p + 1);
+      acc = _mm_add_ps(acc, pair_angle_sse2(_mm_sub_ps(_mm_loadu_ps(x - off), cx), _mm_sub_ps(_mm_loadu_ps(y - off), cy),
+                                            _mm_sub_ps(_mm_loadu_ps(z - off), cz), _mm_sub_ps(_mm_loadu_ps(x + off), cx),
+                                            _mm_sub_ps(_mm_loadu_ps(y + off), cy), _mm_sub_ps(_mm_loadu_ps(z + off), cz), k));
+    }
+    _mm_storeu_ps(&sums[static_cast<std::size_t>(half_lane)], acc);
   }
 }
 #else
 void angle_sums_sse2(const AngleBatch& batch, int pairs, AngleSums& sums) noexcept {
   angle_sums_scalar(batch, pairs, sums);
 }
+
+void run_angle_sums_sse2(const RunCoordinates& v, int step, int pairs, AngleSums& sums) noexcept {
+  const int n = clamp_pairs(pairs);
+  AngleBatch batch{};
+  for (int p = 0; p < n; ++p) {
+    const auto up = static_cast<std::size_t>(p);
+    const std::ptrdiff_t off = static_cast<std::ptrdiff_t>(step) * (p + 1);
+    for (std::ptrdiff_t lane = 0; lane < kAngleLanes; ++lane) {
+      const auto ul = static_cast<std::size_t>(lane);
+      batch.ax[up][ul] = v.x[lane - off] - v.x[lane];
+      batch.ay[up][ul] = v.y[lane - off] - v.y[lane];
+      batch.az[up][ul] = v.z[lane - off] - v.z[lane];
+      batch.bx[up][ul] = v.x[lane + off] - v.x[lane];
+      batch.by[up][ul] = v.y[lane + off] - v.y[lane];
+      batch.bz[up][ul] = v.z[lane + off] - v.z[lane];
+    }
+  }
+  angle_sums_scalar(batch, n, sums);
+}
 #endif
+
+unsigned run_angle_candidates_sse2(const RunCoordinates& v, int step, int pairs, float threshold_rad) noexcept {
+  AngleSums sums;
+  run_angle_sums_sse2(v, step, pairs, sums);
+  unsigned bits = 0;
+#if defined(__SSE2__)
+  const __m128 pi = _mm_set1_ps(kPi), count = _mm_set1_ps(static_cast<float>(pairs));
+  const __m128 limit = _mm_set1_ps(threshold_rad);
+  for (std::size_t half = 0; half < sums.size(); half += 4) {
+    const __m128 term = _mm_sub_ps(pi, _mm_div_ps(_mm_loadu_ps(sums.data() + half), count));
+    bits |= static_cast<unsigned>(_mm_movemask_ps(_mm_cmplt_ps(term, limit))) << half;
+  }
+#else
+  for (std::size_t lane = 0; lane < sums.size(); ++lane) {
+    if (kPi - sums[lane] / static_cast<float>(pairs) < threshold_rad) bits |= 1u << lane;
+  }
+#endif
+  return bits;
+}
 
 #if defined(DRIVABLE_HAVE_AVX2_KERNEL)
 namespace {
-// y * (1.5 - 0.5 v y y), as inv_sqrt.
-__attribute__((target("avx2"))) inline __m256 rsqrt_newton_avx2(__m256 v, __m256 three_halves, __m256 half) noexcept {
-  const __m256 y = _mm256_rsqrt_ps(v);
-  return _mm256_mul_ps(y, _mm256_sub_ps(three_halves, _mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(half, v), y), y)));
+
+// The SSE2 constants and operations eight lanes wide. No FMA (not enabled by this target), so every product is
+// rounded as in SSE2.
+struct Avx2Constants {
+  __m256 zero, one, half, three_halves, pi, sign, c0, c1, c2, c3;
+};
+
+__attribute__((target("avx2"))) inline Avx2Constants avx2_constants() noexcept {
+  return Avx2Constants{_mm256_setzero_ps(),   _mm256_set1_ps(1.0f), _mm256_set1_ps(0.5f), _mm256_set1_ps(1.5f),
+                       _mm256_set1_ps(kPi),   _mm256_set1_ps(-0.0f), _mm256_set1_ps(kC0), _mm256_set1_ps(kC1),
+                       _mm256_set1_ps(kC2),   _mm256_set1_ps(kC3)};
 }
+
+// y * (1.5 - 0.5 v y y), as inv_sqrt.
+__attribute__((target("avx2"))) inline __m256 rsqrt_newton_avx2(__m256 v, const Avx2Constants& k) noexcept {
+  const __m256 y = _mm256_rsqrt_ps(v);
+  return _mm256_mul_ps(y, _mm256_sub_ps(k.three_halves, _mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(k.half, v), y), y)));
+}
+
+__attribute__((target("avx2"))) inline __m256 pair_angle_avx2(__m256 vax, __m256 vay, __m256 vaz, __m256 vbx,
+                                                               __m256 vby, __m256 vbz, const Avx2Constants& k) noexcept {
+  const __m256 na = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(vax, vax), _mm256_mul_ps(vay, vay)), _mm256_mul_ps(vaz, vaz));
+  const __m256 nb = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(vbx, vbx), _mm256_mul_ps(vby, vby)), _mm256_mul_ps(vbz, vbz));
+  const __m256 norms2 = _mm256_mul_ps(na, nb);
+  const __m256 dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(vax, vbx), _mm256_mul_ps(vay, vby)), _mm256_mul_ps(vaz, vbz));
+  const __m256 has_norm = _mm256_cmp_ps(norms2, k.zero, _CMP_GT_OQ);
+  const __m256 cosine = _mm256_or_ps(_mm256_and_ps(has_norm, _mm256_mul_ps(dot, rsqrt_newton_avx2(norms2, k))),
+                                     _mm256_andnot_ps(has_norm, k.one));
+  const __m256 a = _mm256_min_ps(k.one, _mm256_andnot_ps(k.sign, cosine));
+  const __m256 one_minus = _mm256_sub_ps(k.one, a);
+  const __m256 root = _mm256_and_ps(_mm256_cmp_ps(one_minus, k.zero, _CMP_GT_OQ),
+                                    _mm256_mul_ps(one_minus, rsqrt_newton_avx2(one_minus, k)));
+  const __m256 poly = _mm256_add_ps(
+      k.c0, _mm256_mul_ps(a, _mm256_add_ps(k.c1, _mm256_mul_ps(a, _mm256_sub_ps(k.c2, _mm256_mul_ps(k.c3, a))))));
+  const __m256 r = _mm256_mul_ps(root, poly);
+  const __m256 negative = _mm256_cmp_ps(cosine, k.zero, _CMP_LT_OQ);
+  return _mm256_or_ps(_mm256_and_ps(negative, _mm256_sub_ps(k.pi, r)), _mm256_andnot_ps(negative, r));
+}
+
 }  // namespace
 
-// The SSE2 kernel eight lanes wide. No FMA (not enabled by this target), so every product is rounded as in SSE2.
 __attribute__((target("avx2"))) void angle_sums_avx2(const AngleBatch& batch, int pairs, AngleSums& sums) noexcept {
   const int n = clamp_pairs(pairs);
-  const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f), half = _mm256_set1_ps(0.5f);
-  const __m256 three_halves = _mm256_set1_ps(1.5f), pi = _mm256_set1_ps(kPi), sign = _mm256_set1_ps(-0.0f);
-  const __m256 c0 = _mm256_set1_ps(kC0), c1 = _mm256_set1_ps(kC1), c2 = _mm256_set1_ps(kC2), c3 = _mm256_set1_ps(kC3);
-  __m256 acc = zero;
-  for (int k = 0; k < n; ++k) {
-    const auto uk = static_cast<std::size_t>(k);
-    const __m256 vax = _mm256_load_ps(batch.ax[uk].data()), vay = _mm256_load_ps(batch.ay[uk].data());
-    const __m256 vaz = _mm256_load_ps(batch.az[uk].data()), vbx = _mm256_load_ps(batch.bx[uk].data());
-    const __m256 vby = _mm256_load_ps(batch.by[uk].data()), vbz = _mm256_load_ps(batch.bz[uk].data());
-    const __m256 na = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(vax, vax), _mm256_mul_ps(vay, vay)), _mm256_mul_ps(vaz, vaz));
-    const __m256 nb = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(vbx, vbx), _mm256_mul_ps(vby, vby)), _mm256_mul_ps(vbz, vbz));
-    const __m256 norms2 = _mm256_mul_ps(na, nb);
-    const __m256 dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(vax, vbx), _mm256_mul_ps(vay, vby)), _mm256_mul_ps(vaz, vbz));
-    const __m256 has_norm = _mm256_cmp_ps(norms2, zero, _CMP_GT_OQ);
-    const __m256 cosine =
-        _mm256_or_ps(_mm256_and_ps(has_norm, _mm256_mul_ps(dot, rsqrt_newton_avx2(norms2, three_halves, half))), _mm256_andnot_ps(has_norm, one));
-    const __m256 a = _mm256_min_ps(one, _mm256_andnot_ps(sign, cosine));
-    const __m256 one_minus = _mm256_sub_ps(one, a);
-    const __m256 root =
-        _mm256_and_ps(_mm256_cmp_ps(one_minus, zero, _CMP_GT_OQ), _mm256_mul_ps(one_minus, rsqrt_newton_avx2(one_minus, three_halves, half)));
-    const __m256 poly = _mm256_add_ps(
-        c0, _mm256_mul_ps(a, _mm256_add_ps(c1, _mm256_mul_ps(a, _mm256_sub_ps(c2, _mm256_mul_ps(c3, a))))));
-    const __m256 r = _mm256_mul_ps(root, poly);
-    const __m256 negative = _mm256_cmp_ps(cosine, zero, _CMP_LT_OQ);
-    acc = _mm256_add_ps(acc, _mm256_or_ps(_mm256_and_ps(negative, _mm256_sub_ps(pi, r)), _mm256_andnot_ps(negative, r)));
+  const Avx2Constants k = avx2_constants();
+  __m256 acc = k.zero;
+  for (int p = 0; p < n; ++p) {
+    const auto up = static_cast<std::size_t>(p);
+    acc = _mm256_add_ps(acc, pair_angle_avx2(_mm256_load_ps(batch.ax[up].data()), _mm256_load_ps(batch.ay[up].data()),
+                                             _mm256_load_ps(batch.az[up].data()), _mm256_load_ps(batch.bx[up].data()),
+                                             _mm256_load_ps(batch.by[up].data()), _mm256_load_ps(batch.bz[up].data()), k));
   }
   _mm256_storeu_ps(sums.data(), acc);
+}
+
+// The run kernel's sums in one register.
+static __attribute__((target("avx2"))) inline __m256 run_sums_avx2(const RunCoordinates& v, int step, int pairs) noexcept {
+  const int n = clamp_pairs(pairs);
+  const Avx2Constants k = avx2_constants();
+  const __m256 cx = _mm256_loadu_ps(v.x), cy = _mm256_loadu_ps(v.y), cz = _mm256_loadu_ps(v.z);
+  __m256 acc = k.zero;
+  for (int p = 0; p < n; ++p) {
+    const std::ptrdiff_t off = static_cast<std::ptrdiff_t>(step) * (p + 1);
+    acc = _mm256_add_ps(
+        acc, pair_angle_avx2(_mm256_sub_ps(_mm256_loadu_ps(v.x - off), cx), _mm256_sub_ps(_mm256_loadu_ps(v.y - off), cy),
+                             _mm256_sub_ps(_mm256_loadu_ps(v.z - off), cz), _mm256_sub_ps(_mm256_loadu_ps(v.x + off), cx),
+                             _mm256_sub_ps(_mm256_loadu_ps(v.y + off), cy), _mm256_sub_ps(_mm256_loadu_ps(v.z + off), cz), k));
+  }
+  return acc;
+}
+
+__attribute__((target("avx2"))) void run_angle_sums_avx2(const RunCoordinates& v, int step, int pairs,
+                                                         AngleSums& sums) noexcept {
+  _mm256_storeu_ps(sums.data(), run_sums_avx2(v, step, pairs));
+}
+
+__attribute__((target("avx2"))) unsigned run_angle_candidates_avx2(const RunCoordinates& v, int step, int pairs,
+                                                                   float threshold_rad) noexcept {
+  const __m256 term = _mm256_sub_ps(_mm256_set1_ps(kPi),
+                                    _mm256_div_ps(run_sums_avx2(v, step, pairs), _mm256_set1_ps(static_cast<float>(pairs))));
+  return static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(term, _mm256_set1_ps(threshold_rad), _CMP_LT_OQ)));
+}
+
+// side_deviation4 eight lanes wide (division and square root are correctly rounded in AVX as in SSE2).
+__attribute__((target("avx2"))) void run_side_deviations_avx2(const float* left, const float* right, int step, int gaps,
+                                                              AngleSums& s_d) noexcept {
+  const int n = std::clamp(gaps, 1, kMaxSmoothnessNeighbours);
+  const std::ptrdiff_t s = step;
+  const __m256 vcount = _mm256_set1_ps(static_cast<float>(n));
+  __m256 sum_l = _mm256_setzero_ps(), sum_r = _mm256_setzero_ps();
+  for (int k = 0; k < n; ++k) {
+    sum_l = _mm256_add_ps(sum_l, _mm256_loadu_ps(left - s * (k + 1)));
+    sum_r = _mm256_add_ps(sum_r, _mm256_loadu_ps(right + s * (k + 1)));
+  }
+  const __m256 mean_l = _mm256_div_ps(sum_l, vcount), mean_r = _mm256_div_ps(sum_r, vcount);
+  __m256 acc_l = _mm256_setzero_ps(), acc_r = _mm256_setzero_ps();
+  for (int k = 0; k < n; ++k) {
+    const __m256 dl = _mm256_sub_ps(_mm256_loadu_ps(left - s * (k + 1)), mean_l);
+    const __m256 dr = _mm256_sub_ps(_mm256_loadu_ps(right + s * (k + 1)), mean_r);
+    acc_l = _mm256_add_ps(acc_l, _mm256_mul_ps(dl, dl));
+    acc_r = _mm256_add_ps(acc_r, _mm256_mul_ps(dr, dr));
+  }
+  _mm256_storeu_ps(s_d.data(), _mm256_sqrt_ps(_mm256_min_ps(_mm256_div_ps(acc_l, vcount), _mm256_div_ps(acc_r, vcount))));
 }
 
 bool avx2_available() noexcept { return kAvx2; }
@@ -206,12 +381,51 @@ void angle_sums(const AngleBatch& batch, int pairs, AngleSums& sums) noexcept {
     angle_sums_sse2(batch, pairs, sums);
   }
 }
+
+void run_angle_sums(const RunCoordinates& v, int step, int pairs, AngleSums& sums) noexcept {
+  if (kAvx2) {
+    run_angle_sums_avx2(v, step, pairs, sums);
+  } else {
+    run_angle_sums_sse2(v, step, pairs, sums);
+  }
+}
+
+unsigned run_angle_candidates(const RunCoordinates& v, int step, int pairs, float threshold_rad) noexcept {
+  return kAvx2 ? run_angle_candidates_avx2(v, step, pairs, threshold_rad)
+               : run_angle_candidates_sse2(v, step, pairs, threshold_rad);
+}
+
+void run_side_deviations(const float* left, const float* right, int step, int gaps, AngleSums& s_d) noexcept {
+  if (kAvx2) {
+    run_side_deviations_avx2(left, right, step, gaps, s_d);
+  } else {
+    run_side_deviations_sse2(left, right, step, gaps, s_d);
+  }
+}
 #else
 void angle_sums_avx2(const AngleBatch& batch, int pairs, AngleSums& sums) noexcept {
   angle_sums_sse2(batch, pairs, sums);
 }
+void run_angle_sums_avx2(const RunCoordinates& v, int step, int pairs, AngleSums& sums) noexcept {
+  run_angle_sums_sse2(v, step, pairs, sums);
+}
+void run_side_deviations_avx2(const float* left, const float* right, int step, int gaps, AngleSums& s_d) noexcept {
+  run_side_deviations_sse2(left, right, step, gaps, s_d);
+}
+unsigned run_angle_candidates_avx2(const RunCoordinates& v, int step, int pairs, float threshold_rad) noexcept {
+  return run_angle_candidates_sse2(v, step, pairs, threshold_rad);
+}
+unsigned run_angle_candidates(const RunCoordinates& v, int step, int pairs, float threshold_rad) noexcept {
+  return run_angle_candidates_sse2(v, step, pairs, threshold_rad);
+}
 bool avx2_available() noexcept { return false; }
 void angle_sums(const AngleBatch& batch, int pairs, AngleSums& sums) noexcept { angle_sums_sse2(batch, pairs, sums); }
+void run_angle_sums(const RunCoordinates& v, int step, int pairs, AngleSums& sums) noexcept {
+  run_angle_sums_sse2(v, step, pairs, sums);
+}
+void run_side_deviations(const float* left, const float* right, int step, int gaps, AngleSums& s_d) noexcept {
+  run_side_deviations_sse2(left, right, step, gaps, s_d);
+}
 #endif
 
 }  // namespace drivable::pipeline

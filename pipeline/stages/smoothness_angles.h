@@ -42,4 +42,30 @@ void angle_sums_sse2(const AngleBatch& batch, int pairs, AngleSums& sums) noexce
 void angle_sums_avx2(const AngleBatch& batch, int pairs, AngleSums& sums) noexcept;  // SSE2 where not x86
 [[nodiscard]] bool avx2_available() noexcept;
 
+// Eight consecutive pixels of one row (x, y, z point at the first pixel's coordinates, metres) whose pair n is the
+// pixels at -+ step * (n + 1) columns: angle_sums of the vectors p -> L_n = v[-off] - v[0], p -> R_n = v[off] - v[0]
+// (off = step * (n + 1)), taken from the coordinates directly rather than from an AngleBatch (no store and reload
+// of the vectors); per lane the same operations as angle_sums, so the sums are bit-identical to filling a batch
+// with those differences. The caller guarantees that v[-step * pairs] .. v[7 + step * pairs] exist.
+struct RunCoordinates {
+  const float* x;
+  const float* y;
+  const float* z;
+};
+void run_angle_sums(const RunCoordinates& v, int step, int pairs, AngleSums& sums) noexcept;
+void run_angle_sums_sse2(const RunCoordinates& v, int step, int pairs, AngleSums& sums) noexcept;  // scalar where no SSE2
+void run_angle_sums_avx2(const RunCoordinates& v, int step, int pairs, AngleSums& sums) noexcept;  // only with AVX2
+
+// The decision on those sums: bit lane set where pi - sums[lane] / pairs < threshold_rad (s_a of Eq. 9 below
+// S_ath; the division and subtraction of the one-pixel path), pairs >= 1. The AVX2 kernel decides in-register.
+unsigned run_angle_candidates(const RunCoordinates& v, int step, int pairs, float threshold_rad) noexcept;
+unsigned run_angle_candidates_sse2(const RunCoordinates& v, int step, int pairs, float threshold_rad) noexcept;
+unsigned run_angle_candidates_avx2(const RunCoordinates& v, int step, int pairs, float threshold_rad) noexcept;
+
+// side_deviations for eight consecutive ground points whose gap k (k < gaps) is left[lane - step * (k + 1)] on the
+// left and right[lane + step * (k + 1)] on the right, read in place; the same operations per lane.
+void run_side_deviations(const float* left, const float* right, int step, int gaps, AngleSums& s_d) noexcept;
+void run_side_deviations_sse2(const float* left, const float* right, int step, int gaps, AngleSums& s_d) noexcept;
+void run_side_deviations_avx2(const float* left, const float* right, int step, int gaps, AngleSums& s_d) noexcept;
+
 }  // namespace drivable::pipeline
