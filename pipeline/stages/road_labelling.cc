@@ -452,11 +452,14 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
                                                        boundary[static_cast<std::size_t>((b + next) % bins)]);
     }
   }
+  // d <= blind or d <= boundary is d <= max of the two: one table per bin, one compare per cell.
+  for (std::size_t b = 0; b < bins_u; ++b) blind[b] = std::max(blind[b], boundary[b]);
   const std::size_t cells = area.size();
-  for (std::size_t c = 0; c < cells; ++c) {
-    const float d = lut.distance_m[c];
-    area[c] = (d <= blind[lut.bin[c]] || d <= boundary[lut.bin[c]]) ? 1 : 0;
-  }
+  const float* distance = lut.distance_m.data();
+  const auto* bin = lut.bin.data();
+  const float* reach = blind.data();
+  uint8_t* out = area.data();
+  for (std::size_t c = 0; c < cells; ++c) out[c] = distance[c] <= reach[bin[c]] ? 1 : 0;
 }
 
 }  // namespace drivable::pipeline
