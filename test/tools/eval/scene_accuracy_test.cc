@@ -23,11 +23,12 @@ struct SceneThreshold {
   double obstacle_iou;  // minimum
 };
 
-// Measured 2026-12-13 with 2 frames, VLP-16, default configuration, the mount configured (the scene's).
+// Measured 2026-12-13 (session 3: deskew and E8-E13) with 2 frames, VLP-16, default configuration, the mount
+// configured (the scene's); thresholds about 0.5 points below.
 constexpr SceneThreshold kThresholds[] = {
-    {"urban-curbs", 0.950, 0.775, 0.540},   // measured 0.9536 / 0.7800 / 0.5455
-    {"road-blocked", 0.990, 0.295, 0.000},  // measured 0.9947 / 0.2986 / 0.0000 (barrier never seen as obstacle)
-    {"open-area", 0.960, 0.970, 0.075},     // measured 0.9663 / 0.9745 / 0.0789
+    {"urban-curbs", 0.957, 0.762, 0.690},   // measured 0.9621 / 0.7679 / 0.6958
+    {"road-blocked", 0.989, 0.821, 0.000},  // measured 0.9948 / 0.8265 / 0.0000 (barrier never seen as obstacle)
+    {"open-area", 0.993, 0.975, 0.422},     // measured 0.9985 / 0.9803 / 0.4272
 };
 
 class SceneAccuracy : public ::testing::TestWithParam<SceneThreshold> {};
