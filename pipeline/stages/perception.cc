@@ -1,7 +1,5 @@
 #include "pipeline/stages/perception.h"
 
-#include "pipeline/stages/deskew.h"
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
