@@ -12,7 +12,6 @@
 #include "drivers/common/replay_clock.h"
 #include "drivers/common/udp_source.h"
 #include "pipeline/runtime/thread_placement.h"
-#include "pipeline/stages/deskew.h"
 
 namespace drivable::pipeline::runtime {
 

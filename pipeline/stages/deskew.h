@@ -19,19 +19,6 @@ namespace drivable::pipeline {
 // the first / last sample. Invalid when count == 0.
 [[nodiscard]] EgoPose motion_pose_at(const MotionSamples& motion, int64_t time_ns) noexcept;
 
-// Fills `motion` with kMotionSamples poses from `pose_at` spread over [start_ns, end_ns]; count 0 when the first is
-// invalid. `pose_at` is any callable int64_t -> EgoPose (a pose provider, poses of a replay).
-template <class PoseAt>
-void sample_motion(PoseAt&& pose_at, int64_t start_ns, int64_t end_ns, MotionSamples& motion) {
-  motion.count = 0;
-  for (int k = 0; k < kMotionSamples; ++k) {
-    const int64_t t = start_ns + (end_ns - start_ns) * k / (kMotionSamples - 1);
-    motion.pose[static_cast<std::size_t>(k)] = pose_at(t);
-    if (!motion.pose[static_cast<std::size_t>(k)].valid) return;
-  }
-  motion.count = kMotionSamples;
-}
-
 // Per-column scratch of deskew_image: the rigid motion (row-major 3 x 3 rotation, then translation) and whether the
 // column has a return.
 struct ColumnMotion {

@@ -42,6 +42,19 @@ struct MotionSamples {
   int count = 0;
 };
 
+// Fills `motion` with kMotionSamples poses from `pose_at` spread over [start_ns, end_ns]; count 0 when any of them is
+// invalid. `pose_at` is any callable int64_t -> EgoPose (a pose provider, poses of a replay).
+template <class PoseAt>
+void sample_motion(PoseAt&& pose_at, int64_t start_ns, int64_t end_ns, MotionSamples& motion) {
+  motion.count = 0;
+  for (int k = 0; k < kMotionSamples; ++k) {
+    const int64_t t = start_ns + (end_ns - start_ns) * k / (kMotionSamples - 1);
+    motion.pose[static_cast<std::size_t>(k)] = pose_at(t);
+    if (!motion.pose[static_cast<std::size_t>(k)].valid) return;
+  }
+  motion.count = kMotionSamples;
+}
+
 // The grid that leaves the daemon. Row index runs along x (forward), column along y (left); cell (r, c)
 // covers x in [(r - vehicle_row) * cell_m, +cell_m), y in [(c - vehicle_col) * cell_m, +cell_m).
 struct OutputGrid {
