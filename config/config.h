@@ -80,7 +80,7 @@ struct PerceptionConfig {
 };
 
 struct StageThread {
-  std::string name;   // "ingest", "perception", "output"
+  std::string name;   // "ingest", "perception", "perception-lane", "output"
   int core = -1;      // CPU to pin to; -1 = not pinned
   int priority = 0;   // SCHED_FIFO priority 1..99; 0 = normal scheduling
 
@@ -89,7 +89,8 @@ struct StageThread {
 
 struct RuntimeConfig {
   int frames = 6;                    // preallocated scan frames in the pool, >= 3
-  std::vector<StageThread> threads;  // default: ingest core 0 prio 50, perception core 1 prio 40, output core 1 prio 30
+  // default: ingest core 0 prio 50, perception core 1 prio 40, perception-lane core 0 prio 40, output core 1 prio 30
+  std::vector<StageThread> threads;
   bool lock_memory = true;           // mlockall at start-up (warns once when not permitted)
 
   friend bool operator==(const RuntimeConfig&, const RuntimeConfig&) = default;

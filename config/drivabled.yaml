@@ -68,11 +68,14 @@ perception:
 runtime:
   frames: 6                      # preallocated scan frames in the pool, 3..64; default 6
   threads:                       # one entry per stage thread; a thread not listed keeps its default
-    - name: ingest               # ingest | perception | output
+    - name: ingest               # ingest | perception | perception-lane | output
       core: 0                    # CPU to pin to, -1..1023; -1 = not pinned
       priority: 50               # SCHED_FIFO priority 1..99; 0 = normal scheduling
     - name: perception
       core: 1
+      priority: 40
+    - name: perception-lane      # road and reachable of one scan side by side (docs/runtime.md, "Lanes")
+      core: 0
       priority: 40
     - name: output
       core: 1

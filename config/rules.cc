@@ -60,7 +60,7 @@ const std::vector<std::string>& log_levels() {
 }
 
 const std::vector<std::string>& thread_names() {
-  static const std::vector<std::string> kNames{"ingest", "perception", "output"};
+  static const std::vector<std::string> kNames{"ingest", "perception", "perception-lane", "output"};
   return kNames;
 }
 

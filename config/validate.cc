@@ -91,8 +91,10 @@ void add(std::vector<ConfigError>& errors, std::string path, std::string reason)
 
 std::vector<StageThread> default_threads() {
   // Ingest alone on core 0 so packet reception is never delayed by perception; output is light and shares
-  // core 1 below perception's priority.
-  return {StageThread{"ingest", 0, 50}, StageThread{"perception", 1, 40}, StageThread{"output", 1, 30}};
+  // core 1 below perception's priority. The perception lane (docs/runtime.md, "Lanes") runs the reachable stage
+  // beside road on the ingest core, which is nearly idle while a scan is perceived, below ingest's priority.
+  return {StageThread{"ingest", 0, 50}, StageThread{"perception", 1, 40}, StageThread{"perception-lane", 0, 40},
+          StageThread{"output", 1, 30}};
 }
 
 }  // namespace

@@ -26,6 +26,8 @@ CliResult parse_cli(int argc, const char* const* argv) {
   app.add_option("--report", o.report_json, "write the latency report as JSON here at exit (and an SVG plot beside it)");
   app.add_option("--cores", o.cores, "override stage cores, e.g. ingest=0,perception=1,output=1");
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error or off");
+  app.add_option("--lanes", o.lanes, "perception threads: 2 runs road and reachable side by side (default), 1 in order")
+      ->check(CLI::Range(1, 2));
   app.add_flag("--version", version, "print the version and exit");
 
   try {

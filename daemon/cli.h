@@ -26,6 +26,7 @@ struct CliOptions {
   std::string report_json;        // --report FILE.json (the SVG plot goes next to it as FILE.svg)
   std::string cores;              // --cores ingest=0,perception=1,output=1: overrides runtime.threads cores
   std::string log_level;          // --log-level: overrides logging.level
+  int lanes = 2;                  // --lanes 1 | 2: threads of the perception chain (docs/runtime.md, "Lanes")
 };
 
 struct CliResult {

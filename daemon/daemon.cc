@@ -159,6 +159,7 @@ int supervise(const CliOptions& options, config::Config& config) {
     rt::RuntimeOptions ro;
     ro.output_pcap = options.output_pcap;
     ro.lock_memory = config.runtime.lock_memory;
+    ro.lanes = options.lanes;
     ro.on_warning = [](const std::string& w) { spdlog::warn("{}", w); };
     runtime = std::make_unique<rt::Runtime>(
         config, std::move(sensors),

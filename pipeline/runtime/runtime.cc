@@ -119,6 +119,7 @@ Runtime::Runtime(const config::Config& config, std::vector<SensorSetup> sensors,
     stage_names_.emplace_back(st->name());
     stage_hist_.push_back(std::make_unique<LatencyHistogram>());
   }
+  stage_ns_.assign(stages_.size(), 0);
   encoder_ = std::make_unique<output::GridEncoder>(config.grid, output::GridEncoderOptions::from(config.output));
   auto sender_options = output::GridSenderOptions::from(config.output, options_.output_pcap);
   sender_options.network = options_.send_network;
@@ -154,6 +155,14 @@ void Runtime::start() {
     warn(std::string("mlockall refused (") + std::strerror(errno) + "): pages may be swapped out");
   }
   start_ns_ = monotonic_ns();
+  // On a single CPU a second lane could only take turns with the first, at the cost of the hand-offs.
+  if (options_.lanes >= 2 && std::thread::hardware_concurrency() != 1) {
+    lane_ = std::make_unique<Lane>();
+    place(lane_->thread(), "perception-lane");
+  }
+  // The daemon's stage factory builds the stages for the first sensor's image (daemon.cc).
+  const auto& g = sensors_.front()->setup.geometry;
+  runner_ = std::make_unique<LaneRunner>(stages_, lane_.get(), config_, LaneRunner::Options{g.rows, g.cols});
   perception_ = std::thread([this] { perception_loop(); });
   place(perception_, "perception");
   output_ = std::thread([this] { output_loop(); });
@@ -220,6 +229,7 @@ void Runtime::wait() {
     ready_bell_.ring();
   }
   if (perception_.joinable()) perception_.join();
+  if (lane_) lane_->stop();
   if (output_.joinable()) output_.join();
 }
 
@@ -334,6 +344,7 @@ void Runtime::apply_reconfiguration() noexcept {
   int expected = 1;
   if (!reconfig_state_.compare_exchange_strong(expected, 2, std::memory_order_acquire)) return;
   for (auto& st : stages_) st->reconfigure(reconfig_value_);
+  if (runner_) runner_->reconfigure(reconfig_value_);
   reconfig_state_.store(0, std::memory_order_release);
   reconfig_applied_.fetch_add(1, std::memory_order_relaxed);
 }
@@ -377,16 +388,12 @@ void Runtime::perception_loop() noexcept {
         dropped_behind_.fetch_add(1, std::memory_order_relaxed);
       } else {
         Frame& f = *out.frame;
-        int64_t t = monotonic_ns();
+        const int64_t t = monotonic_ns();
         f.times.dequeued_ns = t;
         queue_hist_.record(t - f.times.completed_ns);
-        for (std::size_t k = 0; k < stages_.size(); ++k) {
-          stages_[k]->process(f);
-          const int64_t t1 = monotonic_ns();
-          stage_hist_[k]->record(t1 - t);
-          t = t1;
-        }
-        f.times.perceived_ns = t;
+        runner_->run(f, stage_ns_);
+        f.times.perceived_ns = monotonic_ns();
+        for (std::size_t k = 0; k < stages_.size(); ++k) stage_hist_[k]->record(stage_ns_[k]);
         apply_reconfiguration();  // between two scans, never during process()
       }
       (void)perceived_->push(out);  // capacity = every frame: cannot fail
@@ -453,6 +460,8 @@ uint64_t Runtime::progress() const noexcept {
   take(ingest_beat_, ingest_done_.load(std::memory_order_relaxed));
   take(perception_beat_, perception_done_.load(std::memory_order_relaxed));
   take(output_beat_, output_done_.load(std::memory_order_relaxed));
+  // The lane serves the perception thread: it must stay alive while perception runs.
+  if (lane_ && !perception_done_.load(std::memory_order_relaxed)) p = std::min(p, lane_->beat());
   if (p == UINT64_MAX) {  // everything finished: frozen at the total
     p = ingest_beat_.load() + perception_beat_.load() + output_beat_.load();
   }

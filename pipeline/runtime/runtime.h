@@ -1,7 +1,8 @@
 // The staged real-time pipeline the daemon drives (docs/runtime.md):
 //
 //   ingest thread: packet source (pcap replay or UDP sockets) -> decoder -> ScanAssembler -> ready ring
-//   perception thread: ready ring -> the stage list (data, from a factory) -> perceived ring
+//   perception thread: ready ring -> the stage list (data, from a factory) -> perceived ring; with a second lane
+//     (perception-lane thread, stage_lanes.h) road and reachable of one scan run side by side
 //   output thread: perceived ring -> GridEncoder -> GridSender (UDP + optional pcap) -> back to the frame pool
 //
 // Frames come from fixed pools (one per sensor, config.runtime.frames each) and travel as handles through
@@ -11,8 +12,8 @@
 // processed and the output is byte-identical run to run.
 //
 // Construction and start/stop are setup code (may throw, allocate, log through the warning callback); after
-// start-up the three threads do not allocate, lock or make syscalls other than socket/pcap I/O and futex waits
-// when idle.
+// start-up the threads (and the perception lane) do not allocate, lock or make syscalls other than socket/pcap I/O
+// and futex waits when idle.
 #pragma once
 
 #include <atomic>
@@ -35,6 +36,7 @@
 #include "pipeline/runtime/latency_histogram.h"
 #include "pipeline/runtime/latency_report.h"
 #include "pipeline/runtime/pose_provider.h"
+#include "pipeline/runtime/stage_lanes.h"
 #include "pipeline/stages/perception_buffers.h"
 #include "pipeline/stages/stage.h"
 
@@ -59,6 +61,9 @@ struct RuntimeOptions {
   bool send_network = true;     // false: no UDP socket (tests, offline conversion)
   bool lock_memory = true;      // mlockall at start(); combined with config.runtime.lock_memory
   bool place_threads = true;    // apply config.runtime.threads (affinity, SCHED_FIFO)
+  // 2: a perception-lane thread runs the reachable stage beside road (stage_lanes.h), unless the machine has a
+  // single CPU; 1: the stages one by one.
+  int lanes = 2;
   // Setup-time problems that do not stop the daemon (no SCHED_FIFO, mlockall refused): one call per problem.
   std::function<void(const std::string&)> on_warning;
 };
@@ -170,6 +175,9 @@ class Runtime {
   StageList stages_;
   std::vector<std::string> stage_names_;
   std::vector<std::unique_ptr<LatencyHistogram>> stage_hist_;
+  std::vector<int64_t> stage_ns_;       // perception thread: durations of the scan being processed, per stage
+  std::unique_ptr<Lane> lane_;          // started by start() when options_.lanes >= 2 and there are 2+ CPUs
+  std::unique_ptr<LaneRunner> runner_;  // built by start()
   LatencyHistogram queue_hist_;   // rotation complete -> perception took it
   LatencyHistogram output_hist_;  // last stage done -> last datagram handed to the kernel
   LatencyHistogram e2e_hist_;

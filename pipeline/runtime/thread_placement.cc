@@ -22,6 +22,11 @@ config::StageThread placement_for(const config::RuntimeConfig& runtime, const st
   } else if (name == "output") {
     d.core = 1;
     d.priority = 30;
+  } else if (name == "perception-lane") {
+    // The perception thread's second lane (stage_lanes.h): on the ingest core, which is nearly idle while a scan is
+    // perceived; below ingest so packet reception still comes first, as high as perception, whose scan it finishes.
+    d.core = 0;
+    d.priority = 40;
   }
   const int cpus = static_cast<int>(std::thread::hardware_concurrency());
   if (d.core >= 0 && cpus > 0) d.core %= cpus;

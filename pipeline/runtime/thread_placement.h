@@ -18,7 +18,8 @@ struct PlacementResult {
 };
 
 // The configured placement of thread `name`, or the documented default (ingest core 0 prio 50, perception core 1
-// prio 40, output core 1 prio 30) when the list does not name it; cores beyond the machine's count wrap around.
+// prio 40, perception-lane core 0 prio 40, output core 1 prio 30) when the list does not name it; cores beyond the
+// machine's count wrap around.
 config::StageThread placement_for(const config::RuntimeConfig& runtime, const std::string& name);
 
 PlacementResult apply_placement(pthread_t thread, const config::StageThread& placement) noexcept;

@@ -304,15 +304,17 @@ TEST(ConfigLoader, OptionalValuesAndDefaults) {
   EXPECT_EQ(b.calibration, "");
   EXPECT_EQ(a.id, "sensor0");
   EXPECT_EQ(b.id, "sensor1");
-  // The listed thread keeps its values; the two not listed get their defaults.
-  const std::vector<StageThread> threads{{"perception", 3, 45}, {"ingest", 0, 50}, {"output", 1, 30}};
+  // The listed thread keeps its values; the ones not listed get their defaults.
+  const std::vector<StageThread> threads{{"perception", 3, 45}, {"ingest", 0, 50}, {"perception-lane", 0, 40},
+                                         {"output", 1, 30}};
   EXPECT_EQ(r.config.runtime.threads, threads);
 }
 
 TEST(ConfigLoader, EmptyThreadListGetsTheDefaultPlacement) {
   const LoadResult r = parse_extended("runtime:\n  threads: []\n");
   ASSERT_TRUE(r.ok()) << all(r);
-  const std::vector<StageThread> threads{{"ingest", 0, 50}, {"perception", 1, 40}, {"output", 1, 30}};
+  const std::vector<StageThread> threads{{"ingest", 0, 50}, {"perception", 1, 40}, {"perception-lane", 0, 40},
+                                         {"output", 1, 30}};
   EXPECT_EQ(r.config.runtime.threads, threads);
 }
 

@@ -61,7 +61,7 @@ Config unusual_config() {
   p.posterior_window = 7;
   p.estimate_mount = false;
   c.runtime.frames = 9;
-  c.runtime.threads = {{"output", -1, 0}, {"ingest", 2, 70}, {"perception", 3, 60}};
+  c.runtime.threads = {{"output", -1, 0}, {"ingest", 2, 70}, {"perception", 3, 60}, {"perception-lane", 2, 55}};
   c.runtime.lock_memory = false;
   c.output = OutputConfig{"224.0.0.251", 9000, 4, "10.0.0.2", true, true, 1400};
   c.pose_input = PoseInputConfig{"127.0.0.1", 7500};
@@ -98,7 +98,7 @@ TEST(ConfigOutput, DefaultConfigForSensor) {
   EXPECT_EQ(c.sensors[0].model, "rs-bpearl");
   EXPECT_EQ(c.sensors[0].calibration, "/tmp/bpearl.csv");
   EXPECT_EQ(c.sensors[0].id, "sensor0");
-  EXPECT_EQ(c.runtime.threads.size(), 3u);
+  EXPECT_EQ(c.runtime.threads.size(), 4u);  // ingest, perception, perception-lane, output
   EXPECT_EQ(c.grid, GridConfig{});
   EXPECT_EQ(c.perception, PerceptionConfig{});
   EXPECT_TRUE(validate(c).empty()) << all(validate(c));
@@ -123,7 +123,7 @@ TEST(ConfigOutput, ValidateFindsWhatTheLoaderWouldAndGivesNoLine) {
   const std::vector<std::string> expected{"sensors[0].model",         "sensors[0].allowed_sources[1]",
                                           "sensors[0].rpm",           "output.destination",
                                           "logging.level",            "grid.vehicle_row",
-                                          "perception.posterior_max", "runtime.threads[3].name"};
+                                          "perception.posterior_max", "runtime.threads[4].name"};
   EXPECT_EQ(paths, expected) << all(errors);
 }
 

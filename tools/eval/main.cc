@@ -29,6 +29,11 @@ int main(int argc, char** argv) {
                "Count vegetation (KITTI 70, simulated grass) as non-ground instead of leaving it out");
   app.add_flag("--estimate-mount", o.estimate_mount, "--sim: do not configure the simulated mount");
   app.add_option("--max-frames", o.max_frames, "Score at most this many frames");
+  app.add_option("--lanes", o.lanes,
+                 "2: run the reachable stage beside road on a second thread, as the daemon does; 1: every stage in "
+                 "order on one thread (docs/runtime.md, Lanes)")
+      ->check(CLI::Range(1, 2))
+      ->capture_default_str();
   std::string diff_dir;
   app.add_option("--diff-dir", diff_dir, "--sim: write diff_NNNNNN.png (truth vs output) and layers_NNNNNN.png (M1, M2, M3) per scored frame here");
   bool misses = false;

@@ -1,5 +1,6 @@
 // The evaluation behind drivable-eval (docs/evaluation.md): runs the perception chain exactly as the daemon does
-// (make_perception_stages + run_stages, the daemon's configuration) on a simulator output folder or on
+// (make_perception_stages, the daemon's configuration, and like the daemon's perception thread road and reachable
+// side by side on a second lane unless EvalOptions::lanes is 1) on a simulator output folder or on
 // SemanticKITTI-format frames and scores it. Header-only so the accuracy tests run the same code as the tool.
 // Setup-style code: errors throw std::runtime_error with a message naming the file.
 #pragma once
@@ -13,6 +14,7 @@
 #include <exception>
 #include <fstream>
 #include <functional>
+#include <memory>
 #include <numbers>
 #include <optional>
 #include <sstream>
@@ -22,6 +24,7 @@
 
 #include "config/loader.h"
 #include "drivers/registry/registry.h"
+#include "pipeline/runtime/stage_lanes.h"
 #include "pipeline/stages/deskew.h"
 #include "pipeline/stages/perception.h"
 #include "tools/simcore/kitti.h"
@@ -39,6 +42,7 @@ struct EvalOptions {
   bool vegetation_nonground = false;
   bool estimate_mount = false;  // --sim: do not configure the simulated mount (the pipeline estimates it)
   int max_frames = 0;
+  int lanes = 2;  // 2: reachable beside road on a second thread, as the daemon runs it (stage_lanes.h); 1: in order
   // Called for every scored frame with its truth grid and the frame after the pipeline (drivable-eval --diff-dir).
   std::function<void(int frame, const TruthGrid& truth, const pipeline::Frame& predicted)> on_grid;
 };
@@ -107,18 +111,22 @@ struct Chain {
   drivers::ImageGeometry geometry;
   pipeline::StageList stages;
   std::vector<pipeline::Frame> frames;
+  std::unique_ptr<pipeline::runtime::Lane> lane;  // lanes >= 2
+  pipeline::runtime::LaneRunner runner;
 
-  Chain(const config::Config& cfg, const drivers::SensorModel& model, const drivers::Calibration& cal)
+  Chain(const config::Config& cfg, const drivers::SensorModel& model, const drivers::Calibration& cal, int lanes = 2)
       : geometry(drivers::make_geometry(cal, model.columns_at(cfg.sensors[0].rpm), 1)),
         stages(pipeline::make_perception_stages(cfg, geometry)),
-        frames(4) {
+        frames(4),
+        lane(lanes >= 2 ? std::make_unique<pipeline::runtime::Lane>() : nullptr),
+        runner(stages, lane.get(), cfg, {geometry.rows, geometry.cols}) {
     for (auto& f : frames) f.allocate(cfg, geometry.rows, geometry.cols, 1);
   }
 
   // Runs the stages on `f`; returns milliseconds.
   double run(pipeline::Frame& f) {
     const auto t0 = std::chrono::steady_clock::now();
-    pipeline::run_stages(stages, f);
+    runner.run(f, {});
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }
 };
@@ -179,7 +187,7 @@ inline EvalReport eval_sim(const EvalOptions& o) {
   std::vector<int64_t> starts;
   for (const auto& p : poses) starts.push_back(p.time_ns);
 
-  Chain chain(cfg, *model, model->nominal);
+  Chain chain(cfg, *model, model->nominal, o.lanes);
   ReplayOptions ro;
   ro.rpm = cfg.sensors[0].rpm;
   if (cfg.sensors[0].mount) ro.sensor_to_vehicle = pose_matrix(*cfg.sensors[0].mount);
@@ -283,7 +291,7 @@ inline EvalReport eval_kitti(const EvalOptions& o) {
     t.matrix() = tr;
     for (auto& p : poses) p = t.inverse() * p * t;
   }
-  Chain chain(cfg, *model, model->nominal);
+  Chain chain(cfg, *model, model->nominal, o.lanes);
   const bool in_vehicle_frame = cfg.sensors[0].mount.has_value();
   const Eigen::Isometry3f to_vehicle =
       in_vehicle_frame ? pose_matrix(*cfg.sensors[0].mount) : Eigen::Isometry3f::Identity();
