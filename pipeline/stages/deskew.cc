@@ -6,6 +6,10 @@
 #include <cmath>
 #include <numbers>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace drivable::pipeline {
 namespace {
 
@@ -43,9 +47,11 @@ EgoPose motion_pose_at(const MotionSamples& motion, int64_t time_ns) noexcept {
                  true};
 }
 
-int deskew_image(const MotionSamples& motion, const EgoPose& reference, int64_t start_time_ns,
-                 drivers::RangeImage& image, std::span<ColumnMotion> columns) noexcept {
-  if (motion.count <= 0 || !reference.valid || columns.size() < static_cast<std::size_t>(image.cols)) return 0;
+namespace {
+
+// The motion of every column with a return (the first loop of deskew_image). Returns the columns with a return.
+int column_motions(const MotionSamples& motion, const EgoPose& reference, int64_t start_time_ns,
+                   const drivers::RangeImage& image, std::span<ColumnMotion> columns) noexcept {
   const Eigen::Isometry3d to_reference = to_matrix(reference).inverse();
   const auto rows = static_cast<std::size_t>(image.rows), cols = static_cast<std::size_t>(image.cols);
   const std::size_t planes = rows * static_cast<std::size_t>(image.layers);
@@ -67,6 +73,14 @@ int deskew_image(const MotionSamples& motion, const EgoPose& reference, int64_t 
       ++moved;
     }
   }
+  return moved;
+}
+
+// Every return of plane row r moved by its column's motion: x' = m0 x + m1 y + m2 z + m9 (and so on), evaluated left
+// to right.
+void move_returns(std::span<const ColumnMotion> columns, drivers::RangeImage& image) noexcept {
+  const auto rows = static_cast<std::size_t>(image.rows), cols = static_cast<std::size_t>(image.cols);
+  const std::size_t planes = rows * static_cast<std::size_t>(image.layers);
   for (std::size_t r = 0; r < planes; ++r) {
     float* x = &image.x[r * cols];
     float* y = &image.y[r * cols];
@@ -81,10 +95,73 @@ int deskew_image(const MotionSamples& motion, const EgoPose& reference, int64_t 
       z[c] = m[6] * px + m[7] * py + m[8] * pz + m[11];
     }
   }
+}
+
+}  // namespace
+
+int deskew_image(const MotionSamples& motion, const EgoPose& reference, int64_t start_time_ns,
+                 drivers::RangeImage& image, std::span<ColumnMotion> columns) noexcept {
+  if (motion.count <= 0 || !reference.valid || columns.size() < static_cast<std::size_t>(image.cols)) return 0;
+  const int moved = column_motions(motion, reference, start_time_ns, image, columns);
+  move_returns(columns, image);
   return moved;
 }
 
-DeskewStage::DeskewStage(int image_cols) : columns_(static_cast<std::size_t>(std::max(image_cols, 0))) {}
+int deskew_image(const MotionSamples& motion, const EgoPose& reference, int64_t start_time_ns,
+                 drivers::RangeImage& image, std::span<ColumnMotion> columns, std::span<float> by_element) noexcept {
+  const auto cols = static_cast<std::size_t>(std::max(image.cols, 0));
+#if defined(__SSE2__)
+  if (by_element.size() < 12 * cols) return deskew_image(motion, reference, start_time_ns, image, columns);
+  if (motion.count <= 0 || !reference.valid || columns.size() < cols) return 0;
+  const int moved = column_motions(motion, reference, start_time_ns, image, columns);
+  for (std::size_t c = 0; c < cols; ++c)
+    for (std::size_t k = 0; k < 12; ++k) by_element[k * cols + c] = columns[c].m[k];
+  const std::size_t planes = static_cast<std::size_t>(image.rows) * static_cast<std::size_t>(image.layers);
+  const float* m = by_element.data();
+  const auto element = [&](std::size_t k, std::size_t c) noexcept { return _mm_loadu_ps(m + k * cols + c); };
+  const __m128 zero = _mm_setzero_ps();
+  for (std::size_t r = 0; r < planes; ++r) {
+    float* x = &image.x[r * cols];
+    float* y = &image.y[r * cols];
+    float* z = &image.z[r * cols];
+    const float* range = &image.range_m[r * cols];
+    std::size_t c = 0;
+    for (; c + 4 <= cols; c += 4) {
+      const __m128 has = _mm_cmpgt_ps(_mm_loadu_ps(range + c), zero);  // false for NaN, as !(range > 0) skips
+      if (_mm_movemask_ps(has) == 0) continue;
+      const __m128 px = _mm_loadu_ps(x + c), py = _mm_loadu_ps(y + c), pz = _mm_loadu_ps(z + c);
+      const auto row_of = [&](std::size_t k0, std::size_t t) noexcept {
+        return _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(element(k0, c), px), _mm_mul_ps(element(k0 + 1, c), py)),
+                                     _mm_mul_ps(element(k0 + 2, c), pz)),
+                          element(t, c));
+      };
+      const auto keep = [&](__m128 moved_value, __m128 old) noexcept {
+        return _mm_or_ps(_mm_and_ps(has, moved_value), _mm_andnot_ps(has, old));
+      };
+      _mm_storeu_ps(x + c, keep(row_of(0, 9), px));
+      _mm_storeu_ps(y + c, keep(row_of(3, 10), py));
+      _mm_storeu_ps(z + c, keep(row_of(6, 11), pz));
+    }
+    for (; c < cols; ++c) {
+      if (!(range[c] > 0.0f)) continue;
+      const auto& mc = columns[c].m;
+      const float px = x[c], py = y[c], pz = z[c];
+      x[c] = mc[0] * px + mc[1] * py + mc[2] * pz + mc[9];
+      y[c] = mc[3] * px + mc[4] * py + mc[5] * pz + mc[10];
+      z[c] = mc[6] * px + mc[7] * py + mc[8] * pz + mc[11];
+    }
+  }
+  return moved;
+#else
+  (void)by_element;
+  (void)cols;
+  return deskew_image(motion, reference, start_time_ns, image, columns);
+#endif
+}
+
+DeskewStage::DeskewStage(int image_cols)
+    : columns_(static_cast<std::size_t>(std::max(image_cols, 0))),
+      by_element_(12 * static_cast<std::size_t>(std::max(image_cols, 0)), 0.0f) {}
 
 void DeskewStage::process(Frame& frame) noexcept {
   auto& b = frame.perception;
@@ -95,7 +172,7 @@ void DeskewStage::process(Frame& frame) noexcept {
   std::copy_n(image.x.begin(), n, b.skewed_x.begin());
   std::copy_n(image.y.begin(), n, b.skewed_y.begin());
   std::copy_n(image.z.begin(), n, b.skewed_z.begin());
-  b.deskewed = deskew_image(frame.motion, frame.pose, frame.scan.start_time_ns, image, columns_) > 0;
+  b.deskewed = deskew_image(frame.motion, frame.pose, frame.scan.start_time_ns, image, columns_, by_element_) > 0;
 }
 
 }  // namespace drivable::pipeline

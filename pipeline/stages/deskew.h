@@ -33,6 +33,13 @@ struct ColumnMotion {
 int deskew_image(const MotionSamples& motion, const EgoPose& reference, int64_t start_time_ns,
                  drivers::RangeImage& image, std::span<ColumnMotion> columns) noexcept;
 
+// deskew_image with the per-column motions also laid out by element (`by_element`: 12 * image.cols floats, element
+// k of column c at k * cols + c), so the points are moved four columns at a time (SSE2; per point the operations of
+// deskew_image in the same order, so the same coordinates bit for bit). Falls back to deskew_image when
+// by_element is too small.
+int deskew_image(const MotionSamples& motion, const EgoPose& reference, int64_t start_time_ns,
+                 drivers::RangeImage& image, std::span<ColumnMotion> columns, std::span<float> by_element) noexcept;
+
 // The stage: deskew_image on the frame when the scan is in the vehicle frame and poses are there.
 class DeskewStage final : public Stage {
  public:
@@ -42,6 +49,7 @@ class DeskewStage final : public Stage {
 
  private:
   std::vector<ColumnMotion> columns_;
+  std::vector<float> by_element_;  // 12 per column, deskew_image's vector path
 };
 
 }  // namespace drivable::pipeline

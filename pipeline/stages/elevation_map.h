@@ -27,8 +27,19 @@ struct CellStats {
 int project_points(const PointsView& points, const GridShape& grid, std::span<int32_t> pixel_cell,
                    const CellStats& stats) noexcept;
 
+// project_points for stats that are empty outside `clear` (the box the last scan left): resets only that box, and
+// sets `occupied` to the bounding box of the cells the points fell into (empty when none did). Same pixel_cell and
+// stats as project_points.
+int project_points_box(const PointsView& points, const GridShape& grid, std::span<int32_t> pixel_cell,
+                       const CellStats& stats, const CellBox& clear, CellBox& occupied) noexcept;
+
 // Max-Min elevation map: a cell whose max - min height exceeds `obstacle_spread_m` is an obstacle cell, other cells
 // with points are ground cells, cells without points are unknown (CellState values).
 void classify_cells(const CellStats& stats, float obstacle_spread_m, std::span<uint8_t> cell_state) noexcept;
+
+// classify_cells for stats that are empty outside `box` and a cell_state that is 0 outside `previous`: classifies
+// the cells of `box` and sets those of `previous` outside it to kUnknown (what classify_cells gives there).
+void classify_cells_box(const CellStats& stats, float obstacle_spread_m, const GridShape& grid, const CellBox& box,
+                        const CellBox& previous, std::span<uint8_t> cell_state) noexcept;
 
 }  // namespace drivable::pipeline

@@ -1,6 +1,7 @@
 #include "pipeline/stages/fusion.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <utility>
 
@@ -30,6 +31,38 @@ PlanarMotion PlanarMotion::between(const EgoPose& previous, const EgoPose& curre
   return m;
 }
 
+namespace {
+
+// Index of the first / last non-zero byte of row[0, n), or -1; sixteen bytes per compare where SSE2 is there.
+int first_set(const uint8_t* row, int n) noexcept {
+  int k = 0;
+#if defined(__SSE2__)
+  for (; k + 16 <= n; k += 16) {
+    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + k));
+    const int zero = _mm_movemask_epi8(_mm_cmpeq_epi8(v, _mm_setzero_si128()));
+    if (zero != 0xFFFF) return k + std::countr_zero(static_cast<unsigned>(~zero & 0xFFFF));
+  }
+#endif
+  for (; k < n; ++k)
+    if (row[k] != 0) return k;
+  return -1;
+}
+int last_set(const uint8_t* row, int n) noexcept {
+  int k = n;
+#if defined(__SSE2__)
+  for (; k >= 16; k -= 16) {
+    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + k - 16));
+    const int zero = _mm_movemask_epi8(_mm_cmpeq_epi8(v, _mm_setzero_si128()));
+    if (zero != 0xFFFF) return k - 16 + 31 - std::countl_zero(static_cast<unsigned>(~zero & 0xFFFF));
+  }
+#endif
+  for (--k; k >= 0; --k)
+    if (row[k] != 0) return k;
+  return -1;
+}
+
+}  // namespace
+
 void move_previous(std::span<const uint8_t> previous, const GridShape& grid, const PlanarMotion& motion,
                    std::span<uint8_t> moved) noexcept {
   if (motion.x == 0.0 && motion.y == 0.0 && motion.yaw == 0.0) {
@@ -42,13 +75,9 @@ void move_previous(std::span<const uint8_t> previous, const GridShape& grid, con
   int r0 = grid.rows, r1 = -1, c0 = grid.cols, c1 = -1;
   for (int r = 0; r < grid.rows; ++r) {
     const uint8_t* row = previous.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(grid.cols);
-    int first = -1, last = -1;
-    for (int col = 0; col < grid.cols; ++col) {
-      if (row[col] == 0) continue;
-      if (first < 0) first = col;
-      last = col;
-    }
+    const int first = first_set(row, grid.cols);
     if (first < 0) continue;
+    const int last = last_set(row, grid.cols);
     r0 = std::min(r0, r), r1 = std::max(r1, r), c0 = std::min(c0, first), c1 = std::max(c1, last);
   }
   std::fill(moved.begin(), moved.end(), uint8_t{0});

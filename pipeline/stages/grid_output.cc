@@ -11,9 +11,31 @@
 
 namespace drivable::pipeline {
 
-void write_output_grid(const PerceptionBuffers& b, float height_limit_m, OutputGrid& grid) noexcept {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// Heights of cells [begin, end): the ground model's height where G > 0, NaN elsewhere.
+void heights(const float* __restrict g, float height_limit_m, std::size_t begin, std::size_t end,
+             float* __restrict height) noexcept {
+  std::size_t c = begin;
+#if defined(__SSE2__)
+  // By hand: the compiler does not if-convert the float comparison. Same operations as height_from_g.
+  const __m128 scale = _mm_set1_ps(height_limit_m), offset = _mm_set1_ps(0.5f * height_limit_m);
+  const __m128 grey = _mm_set1_ps(255.0f), zero = _mm_setzero_ps(), nan = _mm_set1_ps(kNaN);
+  for (; c + 4 <= end; c += 4) {
+    const __m128 v = _mm_loadu_ps(g + c);
+    const __m128 h = _mm_sub_ps(_mm_div_ps(_mm_mul_ps(v, scale), grey), offset);
+    const __m128 known = _mm_cmpgt_ps(v, zero);
+    _mm_storeu_ps(height + c, _mm_or_ps(_mm_and_ps(known, h), _mm_andnot_ps(known, nan)));
+  }
+#endif
+  for (; c < end; ++c) height[c] = g[c] > 0.0f ? height_from_g(g[c], height_limit_m) : kNaN;
+}
+
+// The class layer and the confidence (every cell).
+void classes_and_confidence(const PerceptionBuffers& b, OutputGrid& grid) noexcept {
   const std::size_t n = grid.cells();
-  constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
   constexpr auto kUnknown = static_cast<uint8_t>(CellClass::kUnknown);
   constexpr auto kObstacle = static_cast<uint8_t>(CellClass::kObstacle);
   constexpr auto kNotDrivable = static_cast<uint8_t>(CellClass::kGroundNotDrivable);
@@ -38,22 +60,29 @@ void write_output_grid(const PerceptionBuffers& b, float height_limit_m, OutputG
     const uint8_t low = select(mask(drivable[c] != 0), kDrivable, select(observed, kNotDrivable, kUnknown));
     cls[c] = select(mask(obstacle[c] != 0), kObstacle, select(mask(step[c] != 0), kNotDrivable, low));
   }
-  const float* __restrict g = b.ground_g.data();
-  float* __restrict height = grid.height_m.data();
-  std::size_t c = 0;
-#if defined(__SSE2__)
-  // By hand: the compiler does not if-convert the float comparison. Same operations as height_from_g.
-  const __m128 scale = _mm_set1_ps(height_limit_m), offset = _mm_set1_ps(0.5f * height_limit_m);
-  const __m128 grey = _mm_set1_ps(255.0f), zero = _mm_setzero_ps(), nan = _mm_set1_ps(kNaN);
-  for (; c + 4 <= n; c += 4) {
-    const __m128 v = _mm_loadu_ps(g + c);
-    const __m128 h = _mm_sub_ps(_mm_div_ps(_mm_mul_ps(v, scale), grey), offset);
-    const __m128 known = _mm_cmpgt_ps(v, zero);
-    _mm_storeu_ps(height + c, _mm_or_ps(_mm_and_ps(known, h), _mm_andnot_ps(known, nan)));
-  }
-#endif
-  for (; c < n; ++c) height[c] = g[c] > 0.0f ? height_from_g(g[c], height_limit_m) : kNaN;
   std::copy_n(b.drivable_probability.begin(), n, grid.confidence.begin());
+}
+
+}  // namespace
+
+void write_output_grid(const PerceptionBuffers& b, float height_limit_m, OutputGrid& grid) noexcept {
+  classes_and_confidence(b, grid);
+  heights(b.ground_g.data(), height_limit_m, 0, grid.cells(), grid.height_m.data());
+}
+
+CellBox write_output_grid_box(const PerceptionBuffers& b, float height_limit_m, const CellBox& previous,
+                              OutputGrid& grid) noexcept {
+  classes_and_confidence(b, grid);
+  const GridShape shape = b.grid;
+  const CellBox box = b.ground_box_known ? b.ground_box : CellBox::whole(shape);
+  fill_box_except(std::span<float>(grid.height_m), shape, previous, box, kNaN);
+  if (box.empty()) return box;
+  for (int r = box.row0; r < box.row1; ++r) {
+    const auto begin = static_cast<std::size_t>(shape.index(r, box.col0));
+    heights(b.ground_g.data(), height_limit_m, begin, begin + static_cast<std::size_t>(box.col1 - box.col0),
+            grid.height_m.data());
+  }
+  return box;
 }
 
 }  // namespace drivable::pipeline

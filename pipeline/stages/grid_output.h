@@ -11,4 +11,11 @@ namespace drivable::pipeline {
 // known (NaN elsewhere), confidence = drivable probability. `height_limit_m` is H of Eq. 5.
 void write_output_grid(const PerceptionBuffers& buffers, float height_limit_m, OutputGrid& grid) noexcept;
 
+// write_output_grid for a grid.height_m that is NaN outside `previous` (what the last call on this grid returned):
+// the heights are computed inside buffers.ground_box only (the whole grid when it is not known; ground_g is 0, so
+// the height NaN, outside it) and the rest of `previous` is set to NaN. The same grid; returns the box of heights
+// computed, to pass as `previous` next time.
+CellBox write_output_grid_box(const PerceptionBuffers& buffers, float height_limit_m, const CellBox& previous,
+                              OutputGrid& grid) noexcept;
+
 }  // namespace drivable::pipeline

@@ -143,50 +143,86 @@ void min5_fill(const float* __restrict a, const float* __restrict b, const float
 
 }  // namespace
 
-void dilate_unknown(std::span<const float> src, int rows, int cols, std::span<float> scratch,
-                    std::span<float> dst) noexcept {
+namespace {
+
+// The cells a windowed pass reads and writes: rows [r0, r1), columns [c0, c1) of a row-major grid `stride` cells
+// wide. Values outside the window are 0 (unknown), which every pass here treats like cells outside the grid, so a
+// pass over a window that holds every non-zero cell gives the whole-grid result inside it.
+struct Window {
+  int r0, r1, c0, c1;
+  std::size_t stride;
+  [[nodiscard]] int rows() const noexcept { return r1 - r0; }
+  [[nodiscard]] int cols() const noexcept { return c1 - c0; }
+  [[nodiscard]] std::size_t at(int r, int c) const noexcept {
+    return static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(c);
+  }
+};
+
+Window window_of(const CellBox& box, const GridShape& grid) noexcept {
+  return Window{box.row0, box.row1, box.col0, box.col1, static_cast<std::size_t>(grid.cols)};
+}
+
+void dilate_window(const float* src, const Window& w, float* scratch, float* dst) noexcept {
   constexpr int kRadius = 2;  // 5 x 5 window = the 24-neighbourhood
   constexpr int kRing = 2 * kRadius + 1;
   // The minimum over a square window is separable: first along each row, then along each column. The row minima
   // live in a ring of five rows at the start of `scratch` and row r of dst serves as the row of known values
   // before it is written, so every row is read once from src and written once to dst (min is exact in any
   // order). Zero (unknown) values do not take part, so they read as +inf.
+  const int rows = w.rows(), cols = w.cols();
+  if (rows <= 0 || cols <= 0) return;
   const auto ucols = static_cast<std::size_t>(cols);
-  const auto row_of = [ucols](std::span<float> v, int r) noexcept { return v.data() + static_cast<std::size_t>(r) * ucols; };
-  const auto ring = [&](int r) noexcept { return row_of(scratch, r % kRing); };
-  const auto row_minimum = [&](int r) noexcept {
-    row_minimum5(src.data() + static_cast<std::size_t>(r) * ucols, cols, row_of(dst, r), ring(r));
-  };
+  const auto in_row = [&](int r) noexcept { return src + w.at(w.r0 + r, w.c0); };
+  const auto out_row = [&](int r) noexcept { return dst + w.at(w.r0 + r, w.c0); };
+  const auto ring = [&](int r) noexcept { return scratch + static_cast<std::size_t>(r % kRing) * ucols; };
+  const auto row_minimum = [&](int r) noexcept { row_minimum5(in_row(r), cols, out_row(r), ring(r)); };
   for (int r = 0; r < std::min(rows, kRadius); ++r) row_minimum(r);
   for (int r = 0; r < rows; ++r) {
     if (r + kRadius < rows) row_minimum(r + kRadius);
     const int lo = std::max(0, r - kRadius), hi = std::min(rows - 1, r + kRadius);
-    float* out = row_of(dst, r);
-    const float* in = src.data() + static_cast<std::size_t>(r) * ucols;
+    float* out = out_row(r);
+    const float* in = in_row(r);
     if (hi - lo + 1 == kRing) {
       min5_fill(ring(lo), ring(lo + 1), ring(lo + 2), ring(lo + 3), ring(lo + 4), in, cols, out);
       continue;
     }
     copy_row(ring(lo), cols, out);
     for (int k = lo + 1; k <= hi; ++k) min_into(ring(k), cols, out);
-    fill_unknown(src.data() + static_cast<std::size_t>(r) * ucols, cols, out);
+    fill_unknown(in, cols, out);
   }
+}
+
+}  // namespace
+
+void dilate_unknown(std::span<const float> src, int rows, int cols, std::span<float> scratch,
+                    std::span<float> dst) noexcept {
+  dilate_window(src.data(), Window{0, rows, 0, cols, static_cast<std::size_t>(std::max(cols, 0))}, scratch.data(),
+                dst.data());
+}
+
+CellBox dilate_unknown_box(std::span<const float> src, const GridShape& grid, const CellBox& box,
+                           std::span<float> scratch, std::span<float> dst) noexcept {
+  // A cell more than two cells from the box has only unknown cells in its 5 x 5 window: it stays 0.
+  const CellBox out = box.grown(2, grid);
+  if (!out.empty()) dilate_window(src.data(), window_of(out, grid), scratch.data(), dst.data());
+  return out;
 }
 
 namespace {
 
-// Eq. 7 for cell i (row r, column c) of src: the new value, or the centre when the cell is not filtered. `flat` are
-// the eight neighbour offsets in the flat index (column then row, per offset), `offsets` the same in cells.
-float extremum_cell(std::span<const float> src, int rows, int cols, int r, int c, bool interior,
-                    const std::array<int, 4>& offsets, const std::array<std::ptrdiff_t, 8>& flat) noexcept {
-  const std::size_t i = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
+// Eq. 7 for cell (r, c) of the window (grid coordinates): the new value, or the centre when the cell is not
+// filtered. Neighbours outside the window are skipped (they are 0, which never takes part). `flat` are the eight
+// neighbour offsets in the flat index (column then row, per offset), `offsets` the same in cells.
+float extremum_cell(const float* src, const Window& w, int r, int c, bool interior, const std::array<int, 4>& offsets,
+                    const std::array<std::ptrdiff_t, 8>& flat) noexcept {
+  const std::size_t i = w.at(r, c);
   const float centre = src[i];
   if (centre <= 0.0f) return centre;
   std::array<float, 8> v{};
   int n = 0;
   if (interior) {
-    // Every neighbour is inside the grid: no bounds checks.
-    const float* p = src.data() + i;
+    // Every neighbour is inside the window: no bounds checks.
+    const float* p = src + i;
     for (std::size_t k = 0; k < 8; ++k) {
       const float x = p[flat[k]];
       if (x > 0.0f) v[static_cast<std::size_t>(n++)] = x;
@@ -194,13 +230,13 @@ float extremum_cell(std::span<const float> src, int rows, int cols, int r, int c
   } else {
     for (int a : offsets) {
       const int cc = c + a;
-      if (cc >= 0 && cc < cols) {
-        const float x = src[i - static_cast<std::size_t>(c) + static_cast<std::size_t>(cc)];
+      if (cc >= w.c0 && cc < w.c1) {
+        const float x = src[w.at(r, cc)];
         if (x > 0.0f) v[static_cast<std::size_t>(n++)] = x;
       }
       const int rr = r + a;
-      if (rr >= 0 && rr < rows) {
-        const float x = src[static_cast<std::size_t>(rr) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c)];
+      if (rr >= w.r0 && rr < w.r1) {
+        const float x = src[w.at(rr, c)];
         if (x > 0.0f) v[static_cast<std::size_t>(n++)] = x;
       }
     }
@@ -218,9 +254,9 @@ float extremum_cell(std::span<const float> src, int rows, int cols, int r, int c
   float wsum = 0.0f, acc = 0.0f;
   for (int k = 0; k < n; ++k) {
     const float d = std::fabs(v[static_cast<std::size_t>(k)] - ave) + kXi;
-    const float w = 1.0f / (d * d);
-    wsum += w;
-    acc += w * v[static_cast<std::size_t>(k)];
+    const float wk = 1.0f / (d * d);
+    wsum += wk;
+    acc += wk * v[static_cast<std::size_t>(k)];
   }
   return acc / wsum;
 }
@@ -229,17 +265,15 @@ float extremum_cell(std::span<const float> src, int rows, int cols, int r, int c
 // Interior columns [begin, end) of row r, four cells at a time: a branch-free screen finds the cells that are
 // positive local extrema (ties included) with two or more positive neighbours, and only those take the exact
 // one-cell path; every other cell is copied, as in extremum_cell.
-void extremum_row_sse2(std::span<const float> src, int rows, int cols, int r, int begin, int end,
-                       const std::array<int, 4>& offsets, const std::array<std::ptrdiff_t, 8>& flat,
-                       std::span<float> dst) noexcept {
+void extremum_row_sse2(const float* src, const Window& w, int r, int begin, int end, const std::array<int, 4>& offsets,
+                       const std::array<std::ptrdiff_t, 8>& flat, float* dst) noexcept {
   const __m128 zero = _mm_setzero_ps(), inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
   const __m128i one_int = _mm_set1_epi32(1);  // n > 1: two or more positive neighbours
-  const std::size_t row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
   int c = begin;
   for (; c + 4 <= end; c += 4) {
-    const float* p = src.data() + row0 + static_cast<std::size_t>(c);
+    const float* p = src + w.at(r, c);
     const __m128 centre = _mm_loadu_ps(p);
-    _mm_storeu_ps(dst.data() + row0 + static_cast<std::size_t>(c), centre);
+    _mm_storeu_ps(dst + w.at(r, c), centre);
     if (_mm_movemask_ps(_mm_cmpgt_ps(centre, zero)) == 0) continue;
     __m128 lo = inf, hi = zero;
     __m128i n = _mm_setzero_si128();
@@ -273,53 +307,57 @@ void extremum_row_sse2(std::span<const float> src, int rows, int cols, int r, in
       for (std::size_t k = 0; k < 8; ++k) {
         const __m128 x = _mm_loadu_ps(p + flat[k]);
         const __m128 d = _mm_add_ps(_mm_and_ps(_mm_sub_ps(x, ave), abs_mask), xi);
-        const __m128 w = _mm_and_ps(_mm_cmpgt_ps(x, zero), _mm_div_ps(one, _mm_mul_ps(d, d)));
-        wsum = _mm_add_ps(wsum, w);
-        acc = _mm_add_ps(acc, _mm_mul_ps(w, x));
+        const __m128 wk = _mm_and_ps(_mm_cmpgt_ps(x, zero), _mm_div_ps(one, _mm_mul_ps(d, d)));
+        wsum = _mm_add_ps(wsum, wk);
+        acc = _mm_add_ps(acc, _mm_mul_ps(wk, x));
       }
       // Lanes outside `work` may divide 0 by 0 here; their NaN is not selected.
       out = _mm_or_ps(_mm_and_ps(work, _mm_div_ps(acc, wsum)), _mm_andnot_ps(work, out));
     }
-    _mm_storeu_ps(dst.data() + row0 + static_cast<std::size_t>(c), out);
+    _mm_storeu_ps(dst + w.at(r, c), out);
   }
-  for (; c < end; ++c) {
-    dst[row0 + static_cast<std::size_t>(c)] = extremum_cell(src, rows, cols, r, c, true, offsets, flat);
-  }
+  for (; c < end; ++c) dst[w.at(r, c)] = extremum_cell(src, w, r, c, true, offsets, flat);
 }
 #endif
 
-}  // namespace
-
-void extremum_filter(std::span<const float> src, int rows, int cols, int offset_near, int offset_far,
-                     std::span<float> dst) noexcept {
+// Eq. 7 for the cells of `out` (grid coordinates) of the grid `w`: neighbours are looked up within the whole grid,
+// so only cells near the grid's edges take the bounds-checked path.
+void extremum_window(const float* src, const Window& w, const CellBox& out, int offset_near, int offset_far,
+                     float* dst) noexcept {
   const std::array<int, 4> offsets{-offset_far, -offset_near, offset_near, offset_far};
   const int reach = std::max(std::abs(offset_near), std::abs(offset_far));
-  const auto stride = static_cast<std::ptrdiff_t>(cols);
+  const auto stride = static_cast<std::ptrdiff_t>(w.stride);
   // Neighbour offsets in the flat index, in the order of the general path (column then row, per offset).
   std::array<std::ptrdiff_t, 8> flat{};
   for (std::size_t k = 0; k < 4; ++k) {
     flat[2 * k] = offsets[k];
     flat[2 * k + 1] = offsets[k] * stride;
   }
-  for (int r = 0; r < rows; ++r) {
-    const bool inner_row = r >= reach && r + reach < rows;
-    const std::size_t row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
-    const int inner_begin = inner_row ? std::min(reach, cols) : cols;
-    const int inner_end = inner_row ? std::max(inner_begin, cols - reach) : cols;
-    for (int c = 0; c < inner_begin; ++c) {
-      dst[row0 + static_cast<std::size_t>(c)] = extremum_cell(src, rows, cols, r, c, false, offsets, flat);
-    }
+  for (int r = out.row0; r < out.row1; ++r) {
+    const bool inner_row = r - reach >= w.r0 && r + reach < w.r1;
+    const int inner_begin = inner_row ? std::min(std::max(out.col0, w.c0 + reach), out.col1) : out.col1;
+    const int inner_end = inner_row ? std::max(inner_begin, std::min(out.col1, w.c1 - reach)) : out.col1;
+    for (int c = out.col0; c < inner_begin; ++c) dst[w.at(r, c)] = extremum_cell(src, w, r, c, false, offsets, flat);
 #if defined(__SSE2__)
-    extremum_row_sse2(src, rows, cols, r, inner_begin, inner_end, offsets, flat, dst);
+    extremum_row_sse2(src, w, r, inner_begin, inner_end, offsets, flat, dst);
 #else
-    for (int c = inner_begin; c < inner_end; ++c) {
-      dst[row0 + static_cast<std::size_t>(c)] = extremum_cell(src, rows, cols, r, c, true, offsets, flat);
-    }
+    for (int c = inner_begin; c < inner_end; ++c) dst[w.at(r, c)] = extremum_cell(src, w, r, c, true, offsets, flat);
 #endif
-    for (int c = inner_end; c < cols; ++c) {
-      dst[row0 + static_cast<std::size_t>(c)] = extremum_cell(src, rows, cols, r, c, false, offsets, flat);
-    }
+    for (int c = inner_end; c < out.col1; ++c) dst[w.at(r, c)] = extremum_cell(src, w, r, c, false, offsets, flat);
   }
+}
+
+}  // namespace
+
+void extremum_filter(std::span<const float> src, int rows, int cols, int offset_near, int offset_far,
+                     std::span<float> dst) noexcept {
+  extremum_window(src.data(), Window{0, rows, 0, cols, static_cast<std::size_t>(std::max(cols, 0))},
+                  CellBox{0, rows, 0, cols}, offset_near, offset_far, dst.data());
+}
+
+void extremum_filter_box(std::span<const float> src, const GridShape& grid, const CellBox& box, int offset_near,
+                         int offset_far, std::span<float> dst) noexcept {
+  if (!box.empty()) extremum_window(src.data(), window_of(CellBox::whole(grid), grid), box, offset_near, offset_far, dst.data());
 }
 
 int label_points(const PointsView& points, std::span<const int32_t> pixel_cell, std::span<const float> g,
@@ -426,19 +464,23 @@ void step_flags_row(const float* __restrict row, const float* __restrict down1, 
 
 }  // namespace
 
-int mark_steps(std::span<const float> g, int rows, int cols, const GroundModelParams& params,
-               std::span<uint8_t> step) noexcept {
+namespace {
+
+// mark_steps over the window: flags, marks and the final 0 / 1 only inside it. A pair that leaves the window has a
+// 0 end, which is never a step, so no mark lands outside.
+int mark_steps_window(const float* g, const Window& w, const GroundModelParams& params, uint8_t* step) noexcept {
+  if (w.rows() <= 0 || w.cols() <= 0) return 0;
   // In grey levels: the threshold scales like the heights (Eq. 5).
   const float limit1 = params.max_step_m * 255.0f / params.height_limit_m;
   const float limit2 = params.max_step2_m * 255.0f / params.height_limit_m;
   // Two passes: a branch-free (vectorised) pass that flags, per cell, which of its four pairs (right 1, right 2,
   // down 1, down 2) is a step (bits 0-3), then the marking from the flagged cells only. Marks are bit 7, so a mark
   // written ahead of the scan does not hide the flags of the cell it lands on.
-  const auto row_stride = static_cast<std::size_t>(cols);
-  for (int r = 0; r < rows; ++r) {
-    const float* row = g.data() + static_cast<std::size_t>(r) * row_stride;
-    step_flags_row(row, r + 1 < rows ? row + row_stride : nullptr, r + 2 < rows ? row + 2 * row_stride : nullptr, cols,
-                   limit1, limit2, step.data() + static_cast<std::size_t>(r) * row_stride);
+  const std::size_t row_stride = w.stride;
+  for (int r = w.r0; r < w.r1; ++r) {
+    const float* row = g + w.at(r, w.c0);
+    step_flags_row(row, r + 1 < w.r1 ? row + row_stride : nullptr, r + 2 < w.r1 ? row + 2 * row_stride : nullptr,
+                   w.cols(), limit1, limit2, step + w.at(r, w.c0));
   }
   const auto mark_from = [&](std::size_t a, std::size_t stride, int span, float limit) noexcept {
     const std::size_t b = a + stride * static_cast<std::size_t>(span);
@@ -448,54 +490,87 @@ int mark_steps(std::span<const float> g, int rows, int cols, const GroundModelPa
       if (g[i] - low > 0.5f * limit) step[i] = static_cast<uint8_t>(step[i] | 0x80u);
     }
   };
-  const std::size_t cells = static_cast<std::size_t>(rows) * row_stride;
-  std::size_t i = 0;
+  const auto mark_cell = [&](std::size_t j) noexcept {
+    const unsigned f = step[j] & 0x0Fu;
+    if (f == 0) return;
+    if (f & 1u) mark_from(j, 1, 1, limit1);
+    if (f & 2u) mark_from(j, 1, 2, limit2);
+    if (f & 4u) mark_from(j, row_stride, 1, limit1);
+    if (f & 8u) mark_from(j, row_stride, 2, limit2);
+  };
+  // The window's cells as contiguous segments: the whole window when it spans the grid's width, else one per row.
+  const bool full_width = static_cast<std::size_t>(w.cols()) == row_stride;
+  const int segments = full_width ? 1 : w.rows();
+  const std::size_t length = full_width ? static_cast<std::size_t>(w.rows()) * row_stride : static_cast<std::size_t>(w.cols());
+  const auto segment_begin = [&](int k) noexcept { return w.at(w.r0 + k, w.c0); };
+  for (int k = 0; k < segments; ++k) {
+    const std::size_t begin = segment_begin(k), end = begin + length;
+    std::size_t i = begin;
 #if defined(__SSE2__)
-  // Most cells have no flag: skip them sixteen at a time. Marks set bit 7 only, so the flags read (bits 0-3) are
-  // those of the flag pass.
-  const __m128i flag_bits = _mm_set1_epi8(0x0F);
-  for (; i + 16 <= cells; i += 16) {
-    const __m128i block = _mm_loadu_si128(reinterpret_cast<const __m128i*>(step.data() + i));
-    const int flagged = _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_and_si128(block, flag_bits), _mm_setzero_si128()));
-    if (flagged == 0xFFFF) continue;
-    for (std::size_t j = i; j < i + 16; ++j) {
-      const unsigned f = step[j] & 0x0Fu;
-      if (f == 0) continue;
-      if (f & 1u) mark_from(j, 1, 1, limit1);
-      if (f & 2u) mark_from(j, 1, 2, limit2);
-      if (f & 4u) mark_from(j, row_stride, 1, limit1);
-      if (f & 8u) mark_from(j, row_stride, 2, limit2);
+    // Most cells have no flag: skip them sixteen at a time. Marks set bit 7 only, so the flags read (bits 0-3) are
+    // those of the flag pass.
+    const __m128i flag_bits = _mm_set1_epi8(0x0F);
+    for (; i + 16 <= end; i += 16) {
+      const __m128i block = _mm_loadu_si128(reinterpret_cast<const __m128i*>(step + i));
+      const int flagged = _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_and_si128(block, flag_bits), _mm_setzero_si128()));
+      if (flagged == 0xFFFF) continue;
+      for (std::size_t j = i; j < i + 16; ++j) mark_cell(j);
     }
-  }
 #endif
-  for (; i < cells; ++i) {
-    const unsigned f = step[i] & 0x0Fu;
-    if (f == 0) continue;
-    if (f & 1u) mark_from(i, 1, 1, limit1);
-    if (f & 2u) mark_from(i, 1, 2, limit2);
-    if (f & 4u) mark_from(i, row_stride, 1, limit1);
-    if (f & 8u) mark_from(i, row_stride, 2, limit2);
+    for (; i < end; ++i) mark_cell(i);
   }
   int n = 0;
-  std::size_t k = 0;
+  for (int k = 0; k < segments; ++k) {
+    const std::size_t begin = segment_begin(k), end = begin + length;
+    std::size_t i = begin;
 #if defined(__SSE2__)
-  // Bit 7 to 0 / 1, sixteen cells at a time; the sums of absolute differences to zero count the marks.
-  const __m128i low_bit = _mm_set1_epi8(1);
-  __m128i count = _mm_setzero_si128();
-  for (; k + 16 <= cells; k += 16) {
-    auto* p = reinterpret_cast<__m128i*>(step.data() + k);
-    const __m128i s = _mm_and_si128(_mm_srli_epi16(_mm_loadu_si128(p), 7), low_bit);
-    _mm_storeu_si128(p, s);
-    count = _mm_add_epi64(count, _mm_sad_epu8(s, _mm_setzero_si128()));
-  }
-  n = _mm_cvtsi128_si32(count) + _mm_cvtsi128_si32(_mm_unpackhi_epi64(count, count));
+    // Bit 7 to 0 / 1, sixteen cells at a time; the sums of absolute differences to zero count the marks.
+    const __m128i low_bit = _mm_set1_epi8(1);
+    __m128i count = _mm_setzero_si128();
+    for (; i + 16 <= end; i += 16) {
+      auto* p = reinterpret_cast<__m128i*>(step + i);
+      const __m128i s = _mm_and_si128(_mm_srli_epi16(_mm_loadu_si128(p), 7), low_bit);
+      _mm_storeu_si128(p, s);
+      count = _mm_add_epi64(count, _mm_sad_epu8(s, _mm_setzero_si128()));
+    }
+    n += _mm_cvtsi128_si32(count) + _mm_cvtsi128_si32(_mm_unpackhi_epi64(count, count));
 #endif
-  for (; k < cells; ++k) {
-    const auto s = static_cast<uint8_t>(step[k] >> 7);
-    step[k] = s;
-    n += s;
+    for (; i < end; ++i) {
+      const auto s = static_cast<uint8_t>(step[i] >> 7);
+      step[i] = s;
+      n += s;
+    }
   }
   return n;
+}
+
+}  // namespace
+
+int mark_steps(std::span<const float> g, int rows, int cols, const GroundModelParams& params,
+               std::span<uint8_t> step) noexcept {
+  return mark_steps_window(g.data(), Window{0, rows, 0, cols, static_cast<std::size_t>(std::max(cols, 0))}, params,
+                           step.data());
+}
+
+int mark_steps_box(std::span<const float> g, const GridShape& grid, const CellBox& box, const GroundModelParams& params,
+                   std::span<uint8_t> step) noexcept {
+  return box.empty() ? 0 : mark_steps_window(g.data(), window_of(box, grid), params, step.data());
+}
+
+CellBox box_of_cells(std::span<const int32_t> cells, const GridShape& grid) noexcept {
+  if (cells.empty() || grid.cols <= 0) return CellBox{};
+  int32_t first = cells[0], last = cells[0];
+  int c0 = grid.cols, c1 = -1;
+  // Rows from the smallest and largest index; columns need every cell (a division each, on a list of a few
+  // thousand cells).
+  for (const int32_t cell : cells) {
+    first = std::min(first, cell);
+    last = std::max(last, cell);
+    const int c = cell % grid.cols;
+    c0 = std::min(c0, c);
+    c1 = std::max(c1, c);
+  }
+  return CellBox{first / grid.cols, last / grid.cols + 1, c0, c1 + 1};
 }
 
 }  // namespace drivable::pipeline

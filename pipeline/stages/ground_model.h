@@ -52,6 +52,11 @@ std::size_t init_reference_touched(const PointsView& points, std::span<const int
 void dilate_unknown(std::span<const float> src, int rows, int cols, std::span<float> scratch,
                     std::span<float> dst) noexcept;
 
+// dilate_unknown for a src that is 0 outside `box`: writes dst only inside box.grown(2) (returned; outside it
+// dilate_unknown's result is 0) and leaves the rest of dst alone. `scratch` holds at least 5 * cols values.
+CellBox dilate_unknown_box(std::span<const float> src, const GridShape& grid, const CellBox& box,
+                           std::span<float> scratch, std::span<float> dst) noexcept;
+
 // Eq. 7: a positive cell that is the maximum or the minimum (ties count) of the positive values of its cross
 // neighbourhood {(i, j +- a), (i +- a, j) | a in {near, far}} is replaced by the average of those values weighted by
 // (|v - v_ave| + xi)^-2. Cells with fewer than two positive neighbours are copied. src and dst must not alias.
@@ -59,6 +64,11 @@ void dilate_unknown(std::span<const float> src, int rows, int cols, std::span<fl
 // (sum, mean, then weights and weighted sum); the vector and one-cell paths give that result bit for bit.
 void extremum_filter(std::span<const float> src, int rows, int cols, int offset_near, int offset_far,
                      std::span<float> dst) noexcept;
+
+// extremum_filter for a src that is 0 outside `box`: writes dst only inside `box` (outside it extremum_filter's
+// result is 0) and leaves the rest of dst alone. The same values bit for bit.
+void extremum_filter_box(std::span<const float> src, const GridShape& grid, const CellBox& box, int offset_near,
+                         int offset_far, std::span<float> dst) noexcept;
 
 // Eq. 4: a point is ground when |M_g(x, y) - z| < Z_th with M_g from G of its cell; a point in a cell with G = 0 is an
 // obstacle. Also counts the labels per cell. Returns the number of ground points.
@@ -78,5 +88,13 @@ void mark_obstacle_cells(std::span<const uint8_t> cell_state, std::span<const ui
 // Returns the number of marked cells.
 int mark_steps(std::span<const float> g, int rows, int cols, const GroundModelParams& params,
                std::span<uint8_t> step) noexcept;
+
+// mark_steps for a g that is 0 outside `box`: writes step only inside `box` (outside it mark_steps gives 0) and
+// leaves the rest of step alone. Returns the number of marked cells.
+int mark_steps_box(std::span<const float> g, const GridShape& grid, const CellBox& box, const GroundModelParams& params,
+                   std::span<uint8_t> step) noexcept;
+
+// The bounding box of the cells listed in `cells` (flat indices of `grid`); empty for an empty list.
+[[nodiscard]] CellBox box_of_cells(std::span<const int32_t> cells, const GridShape& grid) noexcept;
 
 }  // namespace drivable::pipeline

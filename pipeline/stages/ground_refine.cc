@@ -151,6 +151,18 @@ int label_and_refine_points(const PointsView& points, std::span<const int32_t> p
                             uint32_t scan) noexcept {
   std::fill(cell_ground_points.begin(), cell_ground_points.end(), uint16_t{0});
   std::fill(cell_obstacle_points.begin(), cell_obstacle_points.end(), uint16_t{0});
+  return label_and_refine_points_cleared(points, pixel_cell, g, rows, cols, cell_state, cell_min_z, cell_max_z, model,
+                                         params, point_label, cell_ground_points, cell_obstacle_points, floor_cache,
+                                         scan);
+}
+
+int label_and_refine_points_cleared(const PointsView& points, std::span<const int32_t> pixel_cell,
+                                    std::span<const float> g, int rows, int cols, std::span<const uint8_t> cell_state,
+                                    std::span<const float> cell_min_z, std::span<const float> cell_max_z,
+                                    const GroundModelParams& model, const GroundRefineParams& params,
+                                    std::span<uint8_t> point_label, std::span<uint16_t> cell_ground_points,
+                                    std::span<uint16_t> cell_obstacle_points, std::span<FloorEntry> floor_cache,
+                                    uint32_t scan) noexcept {
   const double inv_cols = 1.0 / static_cast<double>(std::max(cols, 1));
   const int radius = params.floor_radius_cells;
   const float h = model.height_limit_m;
@@ -226,12 +238,22 @@ int label_beyond_map(const PointsView& points, std::span<const int32_t> pixel_ce
   int ground = 0;
   const auto ucols = static_cast<std::size_t>(cols);
   std::fill(columns.begin(), columns.begin() + static_cast<std::ptrdiff_t>(ucols), ColumnGround{});
-  // Row by row (the image's memory order), each column keeping the last two ground points met below.
+  // Only points outside the map get a label, each from the ground below it in its column: a column is walked up to
+  // its last such point (a few hundred columns of a scan have one).
+  int last_row = -1;
   for (int r = 0; r < rows; ++r) {
     const std::size_t row0 = static_cast<std::size_t>(r) * ucols;
     for (std::size_t c = 0; c < ucols; ++c) {
       const std::size_t i = row0 + c;
-      if (!(points.range_m[i] > 0.0f)) continue;
+      if (points.range_m[i] > 0.0f && pixel_cell[i] < 0) columns[c].last_outside = r, last_row = r;
+    }
+  }
+  // Row by row (the image's memory order), each column keeping the last two ground points met below.
+  for (int r = 0; r <= last_row; ++r) {
+    const std::size_t row0 = static_cast<std::size_t>(r) * ucols;
+    for (std::size_t c = 0; c < ucols; ++c) {
+      const std::size_t i = row0 + c;
+      if (r > columns[c].last_outside || !(points.range_m[i] > 0.0f)) continue;
       const bool inside = pixel_cell[i] >= 0;
       if (inside && point_label[i] != kGround) continue;
       ColumnGround& g = columns[c];

@@ -65,6 +65,16 @@ int label_and_refine_points(const PointsView& points, std::span<const int32_t> p
                             std::span<uint16_t> cell_obstacle_points, std::span<FloorEntry> floor_cache,
                             uint32_t scan) noexcept;
 
+// label_and_refine_points for cell_ground_points and cell_obstacle_points that are 0 on entry (the caller cleared
+// them, e.g. only where the last scan left counts): the same labels and counts.
+int label_and_refine_points_cleared(const PointsView& points, std::span<const int32_t> pixel_cell,
+                                    std::span<const float> g, int rows, int cols, std::span<const uint8_t> cell_state,
+                                    std::span<const float> cell_min_z, std::span<const float> cell_max_z,
+                                    const GroundModelParams& model, const GroundRefineParams& params,
+                                    std::span<uint8_t> point_label, std::span<uint16_t> cell_ground_points,
+                                    std::span<uint16_t> cell_obstacle_points, std::span<FloorEntry> floor_cache,
+                                    uint32_t scan) noexcept;
+
 // Points with a return but outside the elevation map (pixel_cell < 0, range > 0) get ground or obstacle: walking each
 // range-map column from the lowest beam up (rows by ascending elevation), such a point is ground when it lies within
 // model.point_ground_m + params.beyond_grade * run of the line through the last two ground points below it (run =
@@ -74,6 +84,7 @@ int label_and_refine_points(const PointsView& points, std::span<const int32_t> p
 struct ColumnGround {
   float d1 = 0.0f, z1 = 0.0f, d2 = 0.0f, z2 = 0.0f;  // the last two ground points: horizontal distance, height
   int seen = 0;
+  int last_outside = -1;  // the column's last row with a point outside the map: rows past it need no walk
 };
 int label_beyond_map(const PointsView& points, std::span<const int32_t> pixel_cell, int rows, int cols,
                      const GroundModelParams& model, const GroundRefineParams& params,

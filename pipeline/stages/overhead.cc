@@ -1,6 +1,7 @@
 #include "pipeline/stages/overhead.h"
 
 #include <algorithm>
+#include <bit>
 #include <limits>
 
 namespace drivable::pipeline {
@@ -47,6 +48,77 @@ int drop_overhead_cells(const GridShape& grid, float clearance_m, const PointsVi
     pixel_cell[i] = -1;
   }
   return dropped;
+}
+
+OverheadResult drop_and_clip_overhead(const GridShape& grid, const CellBox& box, float clearance_m,
+                                      const PointsView& points, std::span<int32_t> pixel_cell, const CellStats& stats,
+                                      std::span<float> block_min, std::span<uint8_t> tall) noexcept {
+  constexpr int kB = kOverheadBlockCells;
+  constexpr int kShift = std::countr_zero(static_cast<unsigned>(kB));
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  OverheadResult result;
+  const int brows = (grid.rows + kB - 1) / kB, bcols = (grid.cols + kB - 1) / kB;
+  const auto nblocks = static_cast<std::size_t>(brows) * static_cast<std::size_t>(bcols);
+  std::fill(block_min.begin(), block_min.begin() + static_cast<std::ptrdiff_t>(nblocks), kInf);
+  if (box.empty()) return result;
+  // The lowest point of a block is the lowest cell minimum in it (empty cells hold +inf).
+  for (int r = box.row0; r < box.row1; ++r) {
+    const float* min_z = stats.min_z.data() + grid.index(r, 0);
+    float* blocks = block_min.data() + static_cast<std::size_t>(r >> kShift) * static_cast<std::size_t>(bcols);
+    for (int c = box.col0; c < box.col1; ++c) {
+      float& m = blocks[c >> kShift];
+      m = std::min(m, min_z[c]);
+    }
+  }
+  const std::span<float> floor = block_min.subspan(nblocks, nblocks);
+  for (int br = 0; br < brows; ++br)
+    for (int bc = 0; bc < bcols; ++bc) {
+      float m = kInf;
+      for (int rr = std::max(0, br - 1); rr <= std::min(brows - 1, br + 1); ++rr)
+        for (int cc = std::max(0, bc - 1); cc <= std::min(bcols - 1, bc + 1); ++cc)
+          m = std::min(m, block_min[static_cast<std::size_t>(rr) * static_cast<std::size_t>(bcols) +
+                                    static_cast<std::size_t>(cc)]);
+      floor[static_cast<std::size_t>(br) * static_cast<std::size_t>(bcols) + static_cast<std::size_t>(bc)] = m;
+    }
+  // Per cell: dropped (drop_overhead_cells' test), else tall (some point may be above min + clearance).
+  bool tall_cells = false;
+  for (int r = box.row0; r < box.row1; ++r) {
+    const float* floors = floor.data() + static_cast<std::size_t>(r >> kShift) * static_cast<std::size_t>(bcols);
+    for (int c = box.col0; c < box.col1; ++c) {
+      const auto cell = static_cast<std::size_t>(grid.index(r, c));
+      if (stats.points[cell] == 0) continue;
+      if (stats.min_z[cell] - floors[c >> kShift] > clearance_m) {
+        ++result.dropped_cells;
+        stats.min_z[cell] = kInf;
+        stats.max_z[cell] = -kInf;
+        stats.points[cell] = 0;
+      } else if (stats.max_z[cell] - stats.min_z[cell] > clearance_m) {
+        tall[cell] = 1;
+        stats.max_z[cell] = stats.min_z[cell];
+        tall_cells = true;
+      }
+    }
+  }
+  if (result.dropped_cells == 0 && !tall_cells) return result;
+  // Every point's cell had points: a cell without any now was dropped.
+  const std::size_t n = pixel_cell.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (pixel_cell[i] < 0) continue;
+    const auto c = static_cast<std::size_t>(pixel_cell[i]);
+    if (stats.points[c] == 0) {
+      pixel_cell[i] = -1;
+      continue;
+    }
+    if (!tall[c]) continue;
+    const float z = points.z[i];
+    if (z - stats.min_z[c] > clearance_m) {
+      ++result.overhead_points;
+      continue;
+    }
+    stats.max_z[c] = std::max(stats.max_z[c], z);
+  }
+  if (tall_cells) fill_box_except(tall, grid, box, CellBox{}, uint8_t{0});
+  return result;
 }
 
 int clip_overhead_spread(const PointsView& points, std::span<const int32_t> pixel_cell, float clearance_m,

@@ -31,6 +31,22 @@ int drop_overhead_cells(const GridShape& grid, float clearance_m, const PointsVi
 int clip_overhead_spread(const PointsView& points, std::span<const int32_t> pixel_cell, float clearance_m,
                          const CellStats& stats) noexcept;
 
+// What drop_and_clip_overhead did: the returns of drop_overhead_cells and of clip_overhead_spread.
+struct OverheadResult {
+  int dropped_cells = 0;
+  int overhead_points = 0;
+};
+
+// drop_overhead_cells followed by clip_overhead_spread, for stats that are empty outside `box` (project_points_box's
+// `occupied`): the same pixel_cell and stats. Per cell instead of per point: the block minima are the minima of the
+// cells' minima, the drop is decided per cell, and the spread is clipped only in cells whose max - min exceeds
+// clearance_m (in the others no point is above min + clearance_m, so clip_overhead_spread leaves max_z as it is);
+// one pass over the points then, only when a cell was dropped or clipped. `block_min` as in drop_overhead_cells;
+// `tall` is one byte per cell, 0 on entry and on return.
+OverheadResult drop_and_clip_overhead(const GridShape& grid, const CellBox& box, float clearance_m,
+                                      const PointsView& points, std::span<int32_t> pixel_cell, const CellStats& stats,
+                                      std::span<float> block_min, std::span<uint8_t> tall) noexcept;
+
 // Obstacle points (PointLabel::kObstacle) more than clearance_m above the ground model of their cell (G > 0) are
 // taken out of cell_obstacle_points; they keep their label. Returns the points taken out.
 int discount_overhead_obstacles(const PointsView& points, std::span<const int32_t> pixel_cell,

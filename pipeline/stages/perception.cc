@@ -147,7 +147,10 @@ void MountStage::process(Frame& frame) noexcept {
 
 // ------------------------------------------------------------------------------------------------------------ elevation
 
-ElevationStage::ElevationStage(const config::Config& config) { reconfigure(config.perception); }
+ElevationStage::ElevationStage(const config::Config& config) {
+  reconfigure(config.perception);
+  tall_.assign(GridShape::from(config.grid).cells(), 0);
+}
 
 void ElevationStage::reconfigure(const config::PerceptionConfig& perception) noexcept {
   obstacle_spread_m_ = static_cast<float>(perception.obstacle_spread_m);
@@ -158,11 +161,22 @@ void ElevationStage::process(Frame& frame) noexcept {
   auto& b = frame.perception;
   const CellStats stats{b.cell_min_z, b.cell_max_z, b.cell_points};
   const PointsView points = perception_points(frame);
-  project_points(points, b.grid, head(b.pixel_cell, pixels_of(frame)), stats);
-  drop_overhead_cells(b.grid, overhead_clearance_m_, points, head(b.pixel_cell, pixels_of(frame)), stats,
-                      b.overhead_scratch);
-  clip_overhead_spread(points, head(std::as_const(b.pixel_cell), pixels_of(frame)), overhead_clearance_m_, stats);
-  classify_cells(stats, obstacle_spread_m_, b.cell_state);
+  // A scan covers a small part of the grid (a street between walls): only the box the buffers' last scan left is
+  // cleared, and only the box of this scan's cells is classified.
+  const CellBox previous = b.cell_box_known ? b.cell_box : CellBox::whole(b.grid);
+  CellBox occupied;
+  project_points_box(points, b.grid, head(b.pixel_cell, pixels_of(frame)), stats, previous, occupied);
+  if (tall_.size() == b.grid.cells()) {
+    drop_and_clip_overhead(b.grid, occupied, overhead_clearance_m_, points, head(b.pixel_cell, pixels_of(frame)),
+                           stats, b.overhead_scratch, tall_);
+  } else {  // not the configured grid
+    drop_overhead_cells(b.grid, overhead_clearance_m_, points, head(b.pixel_cell, pixels_of(frame)), stats,
+                        b.overhead_scratch);
+    clip_overhead_spread(points, head(std::as_const(b.pixel_cell), pixels_of(frame)), overhead_clearance_m_, stats);
+  }
+  classify_cells_box(stats, obstacle_spread_m_, b.grid, occupied, previous, b.cell_state);
+  b.cell_box = occupied;
+  b.cell_box_known = true;
 }
 
 // --------------------------------------------------------------------------------------------------------------- ground
@@ -176,6 +190,7 @@ GroundStage::GroundStage(const config::Config& config, const drivers::ImageGeome
   low_cells_.assign(grid_.cells(), 0);
   floor_cache_.assign(grid_.cells(), FloorEntry{});
   g_b_.assign(grid_.cells(), 0.0f);
+  ring_.assign(5 * static_cast<std::size_t>(std::max(grid_.cols, 0)), 0.0f);
 }
 
 void GroundStage::reconfigure(const config::PerceptionConfig& p) noexcept {
@@ -193,20 +208,47 @@ void GroundStage::process(Frame& frame) noexcept {
   const auto pixel_cell = head(std::as_const(b.pixel_cell), pixels_of(frame));
   low_cell_count_ = init_reference_touched(points, pixel_cell, b.cell_state, b.cell_min_z, params_, low_count_, g_a_,
                                            low_cells_, low_cell_count_);
-  dilate_unknown(g_a_, grid_.rows, grid_.cols, b.ground_g, g_b_);  // ground_g serves as scratch here
-  extremum_filter(g_b_, grid_.rows, grid_.cols, params_.offset_near, params_.offset_far, b.ground_g);
+  // G is 0 away from the low cells: the dilation, the filter and the steps run on their box only (most of the grid
+  // on a street between walls), and of the box the buffer's last scan left only the part outside it is cleared.
+  const CellBox low_box = box_of_cells(std::span<const int32_t>(low_cells_.data(), low_cell_count_), grid_);
+  const CellBox g_box = low_box.grown(2, grid_);  // what dilate_unknown_box writes
+  fill_box_except(std::span<float>(g_b_), grid_, g_b_box_, g_box, 0.0f);
+  g_b_box_ = dilate_unknown_box(g_a_, grid_, low_box, ring_, g_b_);
+  const CellBox old_box = b.ground_box_known ? b.ground_box : CellBox::whole(grid_);
+  fill_box_except(std::span<float>(b.ground_g), grid_, old_box, g_b_box_, 0.0f);
+  extremum_filter_box(g_b_, grid_, g_b_box_, params_.offset_near, params_.offset_far, b.ground_g);
   const auto labels = head(b.point_label, pixels_of(frame));
   if (++scan_ == 0) scan_ = 1;  // 0 would disable the floor cache
-  label_and_refine_points(points, pixel_cell, b.ground_g, grid_.rows, grid_.cols, b.cell_state, b.cell_min_z,
-                          b.cell_max_z, params_, refine_, labels, b.cell_ground_points, b.cell_obstacle_points,
-                          floor_cache_, scan_);
+  // The counts and obstacle cells lie in the cells with points (cell_box); of the last scan's only its box is cleared.
+  const CellBox cells = b.cell_box_known ? b.cell_box : CellBox::whole(grid_);
+  const CellBox old_counts = b.count_box_known ? b.count_box : CellBox::whole(grid_);
+  fill_box_except(std::span<uint16_t>(b.cell_ground_points), grid_, old_counts, CellBox{}, uint16_t{0});
+  fill_box_except(std::span<uint16_t>(b.cell_obstacle_points), grid_, old_counts, CellBox{}, uint16_t{0});
+  label_and_refine_points_cleared(points, pixel_cell, b.ground_g, grid_.rows, grid_.cols, b.cell_state, b.cell_min_z,
+                                  b.cell_max_z, params_, refine_, labels, b.cell_ground_points,
+                                  b.cell_obstacle_points, floor_cache_, scan_);
   discount_overhead_obstacles(points, pixel_cell, b.ground_g, params_, overhead_clearance_m_, labels,
                               b.cell_obstacle_points);
   if (columns_.size() >= static_cast<std::size_t>(std::max(b.image_cols, 0))) {  // else not the configured image
     label_beyond_map(points, pixel_cell, b.image_rows, b.image_cols, params_, refine_, labels, columns_);
   }
-  mark_steps(b.ground_g, grid_.rows, grid_.cols, params_, b.step_cell);
-  mark_obstacle_cells(b.cell_state, b.cell_ground_points, b.cell_obstacle_points, b.obstacle_cell);
+  fill_box_except(std::span<uint8_t>(b.step_cell), grid_, old_box, g_b_box_, uint8_t{0});
+  mark_steps_box(b.ground_g, grid_, g_b_box_, params_, b.step_cell);
+  b.ground_box = g_b_box_;
+  b.ground_box_known = true;
+  fill_box_except(std::span<uint8_t>(b.obstacle_cell), grid_, old_counts, cells, uint8_t{0});
+  if (!cells.empty()) {
+    const auto width = static_cast<std::size_t>(cells.col1 - cells.col0);
+    for (int r = cells.row0; r < cells.row1; ++r) {
+      const auto at = static_cast<std::size_t>(grid_.index(r, cells.col0));
+      mark_obstacle_cells(std::span<const uint8_t>(b.cell_state).subspan(at, width),
+                          std::span<const uint16_t>(b.cell_ground_points).subspan(at, width),
+                          std::span<const uint16_t>(b.cell_obstacle_points).subspan(at, width),
+                          std::span<uint8_t>(b.obstacle_cell).subspan(at, width));
+    }
+  }
+  b.count_box = cells;
+  b.count_box_known = true;
 }
 
 // ----------------------------------------------------------------------------------------------------------------- road
@@ -386,7 +428,16 @@ void GridStage::reconfigure(const config::PerceptionConfig& p) noexcept {
   height_limit_m_ = static_cast<float>(p.ground_height_limit_m);
 }
 
-void GridStage::process(Frame& frame) noexcept { write_output_grid(frame.perception, height_limit_m_, frame.grid); }
+void GridStage::process(Frame& frame) noexcept {
+  auto& b = frame.perception;
+  if (frame.grid.cells() != b.grid.cells()) {  // not the perception grid: no box applies
+    write_output_grid(b, height_limit_m_, frame.grid);
+    return;
+  }
+  const CellBox previous = b.grid_height_box_known ? b.grid_height_box : CellBox::whole(b.grid);
+  b.grid_height_box = write_output_grid_box(b, height_limit_m_, previous, frame.grid);
+  b.grid_height_box_known = true;
+}
 
 // ---------------------------------------------------------------------------------------------------------------- chain
 

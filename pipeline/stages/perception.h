@@ -65,6 +65,7 @@ class ElevationStage final : public Stage {
  private:
   float obstacle_spread_m_ = 0.15f;
   float overhead_clearance_m_ = 2.5f;
+  std::vector<uint8_t> tall_;  // drop_and_clip_overhead scratch, one per cell
 };
 
 // Ground model (Eqs. 5-7) and point labels (Eq. 4); also the obstacle cells used downstream.
@@ -80,6 +81,8 @@ class GroundStage final : public Stage {
   GroundModelParams params_;
   std::vector<uint16_t> low_count_;
   std::vector<float> g_a_, g_b_;
+  CellBox g_b_box_;          // g_b_ is 0 outside this box (the dilation's output box of the last scan)
+  std::vector<float> ring_;  // dilate_unknown_box scratch, five grid rows
   std::vector<int32_t> low_cells_;  // cells where low_count_ / g_a_ are non-zero (init_reference_touched)
   std::size_t low_cell_count_ = 0;
   GroundRefineParams refine_;

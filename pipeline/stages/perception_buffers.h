@@ -6,9 +6,11 @@
 // geometry of config::GridConfig and of the OutputGrid that leaves the daemon.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "config/config.h"
@@ -44,6 +46,38 @@ struct GridShape {
     return GridShape{g.rows, g.cols, static_cast<float>(g.cell_m), g.vehicle_row, g.vehicle_col};
   }
 };
+
+// A rectangle of cells of a GridShape: rows [row0, row1), columns [col0, col1); empty when either range is.
+struct CellBox {
+  int row0 = 0, row1 = 0, col0 = 0, col1 = 0;
+
+  [[nodiscard]] bool empty() const noexcept { return row0 >= row1 || col0 >= col1; }
+  [[nodiscard]] static CellBox whole(const GridShape& g) noexcept { return CellBox{0, g.rows, 0, g.cols}; }
+  // This box grown by `cells` on every side, clipped to `g`.
+  [[nodiscard]] CellBox grown(int cells, const GridShape& g) const noexcept {
+    if (empty()) return *this;
+    return CellBox{row0 - cells < 0 ? 0 : row0 - cells, row1 + cells > g.rows ? g.rows : row1 + cells,
+                   col0 - cells < 0 ? 0 : col0 - cells, col1 + cells > g.cols ? g.cols : col1 + cells};
+  }
+};
+
+// Sets every cell of `box` that is not in `keep` to `value` (the cells a pass over `keep` does not overwrite).
+template <typename T>
+void fill_box_except(std::span<T> v, const GridShape& grid, const CellBox& box, const CellBox& keep, T value) noexcept {
+  if (box.empty()) return;
+  const auto fill = [&](int r, int c0, int c1) noexcept {
+    T* row = v.data() + static_cast<std::size_t>(grid.index(r, 0));
+    for (int c = c0; c < c1; ++c) row[c] = value;
+  };
+  for (int r = box.row0; r < box.row1; ++r) {
+    if (keep.empty() || r < keep.row0 || r >= keep.row1) {
+      fill(r, box.col0, box.col1);
+      continue;
+    }
+    fill(r, box.col0, std::min(box.col1, keep.col0));
+    fill(r, std::max(box.col0, keep.col1), box.col1);
+  }
+}
 
 // Max-Min elevation-map classes of a cell (paper Section 2.1).
 enum class CellState : uint8_t { kUnknown = 0, kGround = 1, kObstacle = 2 };
@@ -91,8 +125,23 @@ struct PerceptionBuffers {
   std::vector<float> cell_min_z, cell_max_z;  // metres; +inf / -inf where empty
   std::vector<uint16_t> cell_points;          // returns in the cell (saturating)
   std::vector<uint8_t> cell_state;            // CellState (Max-Min)
+  // cell_min_z, cell_max_z, cell_points and cell_state are empty (+inf, -inf, 0, kUnknown) outside cell_box, and
+  // cell_ground_points, cell_obstacle_points and obstacle_cell are 0 outside count_box (when known; else nothing is
+  // known): the elevation and ground stages clear only those boxes. A fresh allocate() leaves every cell empty,
+  // which any box describes.
+  bool cell_box_known = false;
+  CellBox cell_box;
+  bool count_box_known = false;
+  CellBox count_box;
   std::vector<float> overhead_scratch;        // drop_overhead_cells (overhead.h)
   std::vector<float> ground_g;                // ground model G after dilation and filter, Eq. 5 units, 0 = unknown
+  // ground_g and step_cell are 0 outside ground_box (when ground_box_known; else nothing is known): the ground stage
+  // clears and recomputes only that box. A fresh allocate() leaves both all 0, which any box describes.
+  bool ground_box_known = false;
+  CellBox ground_box;
+  // The frame's OutputGrid::height_m is NaN outside grid_height_box (when known): the grid stage writes only that box.
+  bool grid_height_box_known = false;
+  CellBox grid_height_box;
   std::vector<uint16_t> cell_ground_points;   // points labelled ground by Eq. 4 (saturating)
   std::vector<uint16_t> cell_obstacle_points; // points labelled obstacle by Eq. 4 (saturating)
   std::vector<uint8_t> obstacle_cell;         // 1 = obstacle for reachability and output (docs/perception.md)

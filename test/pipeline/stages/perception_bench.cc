@@ -1,5 +1,8 @@
 // One benchmark per perception stage and one for the whole chain, on a synthetic HDL-64E-sized scan (64 x 2048,
-// road with kerbs and a box, vehicle frame; the mount stage also in the sensor frame, where it estimates and levels).
+// road with kerbs and a box, vehicle frame; the mount stage also in the sensor frame, where it estimates and levels),
+// and the same on simulated rotations of a real scene (BM_Sim*: urban-curbs, HDL-64E S2, rendered in-process as
+// `drivable-sim` renders it, with the poses of `drivable-eval --sim`, so the deskew stage moves the scan). The
+// simulated frames are much heavier than the synthetic scan: walls, cars, poles and kerbs in every direction.
 // Real figures: run by hand on a Release build, e.g. `perception_bench --benchmark_repetitions=3`.
 #include <benchmark/benchmark.h>
 
@@ -12,6 +15,7 @@
 
 #include "pipeline/stages/deskew.h"
 #include "pipeline/stages/perception.h"
+#include "test/pipeline/stages/sim_scan_sequence.h"
 #include "test/pipeline/stages/synthetic_scene.h"
 
 namespace drivable::pipeline {
@@ -118,6 +122,106 @@ void BM_WholeChain(benchmark::State& state) {
   }
 }
 
+// ---- simulated urban-curbs rotations (HDL-64E S2, vehicle frame, moving vehicle)
+
+struct SimSetup {
+  static constexpr int kRotations = 3;  // as the callgrind runs of docs/perception.md (drivable-eval --sim D3)
+  test::SimScanSequence seq = test::render_scan_sequence("urban-curbs", "hdl64e-s2", kRotations);
+  StageList stages = make_perception_stages(seq.config, seq.geometry);
+  std::unique_ptr<Frame> frame = std::make_unique<Frame>();
+  std::vector<std::size_t> scored;  // indices of whole rotations in seq.scans
+  std::size_t last = 0;             // the rotation the per-stage benchmarks run on
+
+  SimSetup() {
+    frame->allocate(seq.config, seq.geometry.rows, seq.geometry.cols, 1);
+    for (std::size_t k = 0; k < seq.scans.size(); ++k)
+      if (seq.scans[k].scored) scored.push_back(k);
+    if (scored.empty()) std::abort();  // the render produced no whole rotation
+    last = scored.back();
+    // The chain over every scan up to the last whole rotation, in order: the stages' state (fusion history, caches)
+    // and every buffer of the frame are then those of a running drive.
+    for (std::size_t k = 0; k <= last; ++k) {
+      seq.load(k, *frame);
+      run_stages(stages, *frame);
+    }
+  }
+};
+
+SimSetup& sim_setup() {
+  static SimSetup s;
+  return s;
+}
+
+void run_sim_stage(benchmark::State& state, std::string_view name) {
+  SimSetup& s = sim_setup();
+  Stage& stage = stage_named(s.stages, name);
+  for (auto _ : state) {
+    stage.process(*s.frame);
+    benchmark::ClobberMemory();
+  }
+  state.SetLabel(std::string(stage.name()));
+}
+
+void BM_SimMount(benchmark::State& st) { run_sim_stage(st, "mount"); }
+void BM_SimElevation(benchmark::State& st) { run_sim_stage(st, "elevation"); }
+void BM_SimGround(benchmark::State& st) { run_sim_stage(st, "ground"); }
+void BM_SimRoad(benchmark::State& st) { run_sim_stage(st, "road"); }
+void BM_SimReachable(benchmark::State& st) { run_sim_stage(st, "reachable"); }
+// The fusion moves the last drivable area by the ego motion since the previous call: the frame's pose alternates
+// between those of the last two rotations, so every call moves it by one rotation's drive (as in the chain).
+void BM_SimFusion(benchmark::State& state) {
+  SimSetup& s = sim_setup();
+  Stage& stage = stage_named(s.stages, "fusion");
+  const EgoPose poses[2] = {s.seq.scans[s.scored[s.scored.size() > 1 ? s.scored.size() - 2 : 0]].pose,
+                            s.seq.scans[s.last].pose};
+  std::size_t k = 0;
+  for (auto _ : state) {
+    s.frame->pose = poses[k ^= 1];
+    stage.process(*s.frame);
+    benchmark::ClobberMemory();
+  }
+  s.frame->pose = poses[1];
+}
+void BM_SimGrid(benchmark::State& st) { run_sim_stage(st, "grid"); }
+
+// The deskew stage moves the scan in place: the rotation as decoded is restored outside the timing.
+void BM_SimDeskew(benchmark::State& state) {
+  SimSetup& s = sim_setup();
+  Stage& stage = stage_named(s.stages, "deskew");
+  for (auto _ : state) {
+    state.PauseTiming();
+    s.seq.load(s.last, *s.frame);
+    state.ResumeTiming();
+    stage.process(*s.frame);
+    benchmark::ClobberMemory();
+  }
+}
+
+// The whole chain over the simulated rotations in turn (each loaded outside the timing); p50 / p99 per rotation, ms.
+void BM_SimWholeChain(benchmark::State& state) {
+  SimSetup& s = sim_setup();
+  std::vector<double> times;
+  times.reserve(100000);
+  std::size_t next = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    s.seq.load(s.scored[next], *s.frame);
+    next = (next + 1) % s.scored.size();
+    state.ResumeTiming();
+    const auto t0 = std::chrono::steady_clock::now();
+    run_stages(s.stages, *s.frame);
+    benchmark::ClobberMemory();
+    if (times.size() < times.capacity()) {
+      times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+  }
+  if (!times.empty()) {
+    std::sort(times.begin(), times.end());
+    state.counters["p50_ms"] = times[times.size() / 2];
+    state.counters["p99_ms"] = times[std::min(times.size() - 1, times.size() * 99 / 100)];
+  }
+}
+
 BENCHMARK(BM_Deskew)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Mount)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MountEstimateAndLevel)->Unit(benchmark::kMillisecond);
@@ -128,6 +232,15 @@ BENCHMARK(BM_Reachable)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Fusion)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Grid)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WholeChain)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SimDeskew)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SimMount)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SimElevation)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SimGround)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SimRoad)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SimReachable)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SimFusion)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SimGrid)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SimWholeChain)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace drivable::pipeline
