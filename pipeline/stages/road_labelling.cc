@@ -403,6 +403,8 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
     std::size_t far = 0;
     bool first = true;
     int skipped = 0;
+    bool behind_obstacle = false;
+    float occluder_rise = 0.0f;
     float last_x = 0.0f, last_y = 0.0f, last_z = 0.0f;
     for (int r = 0; r < rows; ++r) {
       const std::size_t i = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
@@ -411,6 +413,23 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
         first = false;
         const auto b = static_cast<std::size_t>(azimuth_bin(points.y[i], points.x[i], lut.bins));
         blind[b] = std::min(blind[b], std::hypot(points.x[i], points.y[i]));
+      }
+      // E14: an obstacle return (a parked car, a pole) pauses the walk; the road seen past it, at a height a
+      // drivable grade reaches from the last road point, resumes it.
+      const bool obstacle_return = !point_label.empty() && point_label[i] == static_cast<uint8_t>(PointLabel::kObstacle);
+      if (!road[i] && obstacle_return && reach2 > 0.0f) {
+        if (points.z[i] < last_z - kMaxLinkStepM) break;  // a ditch's wall: a gap the road does not cross
+        behind_obstacle = true;
+        occluder_rise = std::max(occluder_rise, points.z[i] - last_z);
+        continue;
+      }
+      if (behind_obstacle) {
+        // Only something standing (a kerb face is lower) hides road; the road past it is at the road's height.
+        const bool ground_return = road[i] || (!point_label.empty() && point_label[i] == static_cast<uint8_t>(PointLabel::kGround));
+        if (!ground_return || occluder_rise < kOccluderMinRiseM || std::abs(points.z[i] - last_z) > kMaxLinkStepM) break;
+        behind_obstacle = false;
+        occluder_rise = 0.0f;
+        skipped = 0;
       }
       if (!road[i] && grade != nullptr && reach2 > 0.0f && !point_label.empty() &&
           point_label[i] == static_cast<uint8_t>(PointLabel::kGround) &&

@@ -72,6 +72,11 @@ int keep_large_components(std::span<const uint8_t> candidate, const PointsView& 
 // line between them, and the point lies in the corridor ahead of or behind the vehicle: the road going on up or down
 // a grade, where the rings are metres apart and the range-map links of E3 break. Off the corridor two sparse rings
 // cannot tell a grade from a kerb the rings cross at a shallow angle (the sidewalk beyond), so there it stops.
+// Extension E14 (docs/perception.md): with `point_label` given, obstacle returns pause the walk instead of ending
+// it when they stand at least kOccluderMinRiseM above the last road point (a parked car, a pole, a person; a kerb
+// face is lower, a ditch's wall lies below and ends the walk); the first return past them goes on with the walk if
+// it is road or ground within kMaxLinkStepM of the last road point's height, else the walk ends there. The cells
+// the obstacle covers stay out of the output through the obstacle layer and M3.
 inline constexpr float kRoadMaxGrade = 0.2f;  // 11 degrees: what a road vehicle climbs
 struct RoadGradeWalk {
   GridShape grid;
@@ -80,6 +85,7 @@ struct RoadGradeWalk {
   float corridor_half_width_m = 2.5f;  // only points with |y| within this (the vehicle's path ahead and behind)
 };
 inline constexpr int kRoadGapBins = 3;
+inline constexpr float kOccluderMinRiseM = 0.25f;  // E14: an occluder stands this far above the road (a kerb does not)
 inline constexpr int kRoadWalkSkip = 2;
 void road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
                float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area,

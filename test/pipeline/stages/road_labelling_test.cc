@@ -337,6 +337,56 @@ TEST(RoadLabelling, RoadAreaStepsOverShortRunsOfGroundThatIsNotRoad) {
   EXPECT_EQ(at(0, 3.0f), 0);
 }
 
+TEST(RoadLabelling, RoadAreaGoesOnPastAStandingObstacleToRoadAtTheRoadsHeight) {
+  // E14. 5 rows x 4 columns, rows at 2, 4, 6, 8, 10 m; rows 1-2 are obstacle returns, the others road.
+  // Column 0: a car (obstacle returns 1.0 and 1.2 m up), road beyond at z = 0 -> reach 10 m.
+  // Column 1: a kerb face (0.12 m up, lower than kOccluderMinRiseM), road beyond -> reach 2 m.
+  // Column 2: a ditch's wall (0.5 m down), road beyond -> reach 2 m.
+  // Column 3: a car, but the ground beyond is 0.3 m higher (another level) -> reach 2 m.
+  Cloud c;
+  const auto dir = [](int k, float d) {
+    const float a = (5.0f + 90.0f * static_cast<float>(k)) * kPi / 180.0f;
+    return std::pair<float, float>{d * std::cos(a), d * std::sin(a)};
+  };
+  const float obstacle_z[4] = {1.0f, 0.12f, -0.5f, 1.0f};
+  int row = 0;
+  for (float d : {2.0f, 4.0f, 6.0f, 8.0f, 10.0f}) {
+    for (int k = 0; k < 4; ++k) {
+      float z = 0.0f;
+      if (row == 1 || row == 2) z = obstacle_z[k] + (row == 2 && k == 0 ? 0.2f : 0.0f);
+      if (row >= 3 && k == 3) z = 0.3f;
+      c.add(dir(k, d).first, dir(k, d).second, z);
+    }
+    ++row;
+  }
+  const std::vector<uint8_t> road{1, 1, 1, 1,  //
+                                  0, 0, 0, 0,  //
+                                  0, 0, 0, 0,  //
+                                  1, 1, 1, 1,  //
+                                  1, 1, 1, 1};
+  constexpr auto kG = static_cast<uint8_t>(PointLabel::kGround), kO = static_cast<uint8_t>(PointLabel::kObstacle);
+  const std::vector<uint8_t> label{kG, kG, kG, kG,  //
+                                   kO, kO, kO, kO,  //
+                                   kO, kO, kO, kO,  //
+                                   kG, kG, kG, kG,  //
+                                   kG, kG, kG, kG};
+  const GridShape g{120, 120, 0.2f, 60, 60};
+  PolarLut lut;
+  lut.build(g, 36);
+  std::vector<float> scratch(72);
+  std::vector<uint8_t> area(g.cells());
+  const auto at = [&](int k, float d) {
+    const auto [x, y] = dir(k, d);
+    return area[static_cast<std::size_t>(g.cell_of(x, y))];
+  };
+  road_area(c.view(), road, 5, 4, lut, 1.0f, scratch, area, label);
+  EXPECT_EQ(at(0, 9.8f), 1);
+  for (int k = 1; k < 4; ++k) {
+    EXPECT_EQ(at(k, 1.8f), 1) << k;
+    EXPECT_EQ(at(k, 3.0f), 0) << k;
+  }
+}
+
 TEST(RoadLabelling, RoadAreaGoesOnUpAGradeInTheCorridorUntilAStep) {
   // One column straight ahead (x, y = 0): road at 2 and 4 m (z 0), then ground, not road, climbing 15 %: 6 m (0.3),
   // 8 m (0.6), 10 m (0.9) -> the walk reaches 10 m. Same with a step cell at 9 m: it ends at 8 m. Same with the
