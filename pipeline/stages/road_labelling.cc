@@ -373,6 +373,8 @@ int keep_large_components(std::span<const uint8_t> candidate, const PointsView& 
 namespace {
 
 // E12: q goes on from p at a drivable grade with no step or obstacle cell on the line between them.
+constexpr std::size_t kNoStop = ~std::size_t{0};
+
 bool continues_grade(const RoadGradeWalk& w, float px, float py, float pz, float qx, float qy, float qz) noexcept {
   if (std::abs(qy) > w.corridor_half_width_m) return false;
   const float d = std::hypot(qx - px, qy - py);
@@ -406,6 +408,8 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
     bool behind_obstacle = false;
     float occluder_rise = 0.0f;
     float last_x = 0.0f, last_y = 0.0f, last_z = 0.0f;
+    std::size_t stop = kNoStop;     // the first return past the last road point, when the walk ended
+    std::size_t pending = kNoStop;  // the first return skipped or paused over since the last road point
     for (int r = 0; r < rows; ++r) {
       const std::size_t i = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
       if (!(points.range_m[i] > 0.0f)) continue;
@@ -418,7 +422,11 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
       // drivable grade reaches from the last road point, resumes it.
       const bool obstacle_return = !point_label.empty() && point_label[i] == static_cast<uint8_t>(PointLabel::kObstacle);
       if (!road[i] && obstacle_return && reach2 > 0.0f) {
-        if (points.z[i] < last_z - kMaxLinkStepM) break;  // a ditch's wall: a gap the road does not cross
+        if (points.z[i] < last_z - kMaxLinkStepM) {  // a ditch's wall: a gap the road does not cross
+          stop = pending != kNoStop ? pending : i;
+          break;
+        }
+        if (pending == kNoStop) pending = i;
         behind_obstacle = true;
         occluder_rise = std::max(occluder_rise, points.z[i] - last_z);
         continue;
@@ -426,7 +434,10 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
       if (behind_obstacle) {
         // Only something standing (a kerb face is lower) hides road; the road past it is at the road's height.
         const bool ground_return = road[i] || (!point_label.empty() && point_label[i] == static_cast<uint8_t>(PointLabel::kGround));
-        if (!ground_return || occluder_rise < kOccluderMinRiseM || std::abs(points.z[i] - last_z) > kMaxLinkStepM) break;
+        if (!ground_return || occluder_rise < kOccluderMinRiseM || std::abs(points.z[i] - last_z) > kMaxLinkStepM) {
+          stop = pending != kNoStop ? pending : i;
+          break;
+        }
         behind_obstacle = false;
         occluder_rise = 0.0f;
         skipped = 0;
@@ -439,13 +450,19 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
         if (skipped < kRoadWalkSkip && reach2 > 0.0f && !point_label.empty() &&
             point_label[i] == static_cast<uint8_t>(PointLabel::kGround) &&
             std::abs(points.z[i] - last_z) <= kMaxLinkStepM) {
+          if (pending == kNoStop) pending = i;
           ++skipped;
           continue;
         }
+        stop = pending != kNoStop ? pending : i;
         break;
       }
-      if (skipped > 0 && std::abs(points.z[i] - last_z) > kMaxLinkStepM) break;
+      if (skipped > 0 && std::abs(points.z[i] - last_z) > kMaxLinkStepM) {
+        stop = pending;
+        break;
+      }
       skipped = 0;
+      pending = kNoStop;
       last_x = points.x[i], last_y = points.y[i], last_z = points.z[i];
       const float d2 = points.x[i] * points.x[i] + points.y[i] * points.y[i];
       if (d2 > reach2) {
@@ -454,8 +471,15 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
       }
     }
     if (reach2 <= 0.0f) continue;
+    float reach = std::sqrt(reach2);
+    if (stop != kNoStop) {
+      // E15: the road's edge (a kerb, an obstacle's foot) lies between the last road point and the return that
+      // ended the walk; half way is the estimate with the least error either way.
+      const float d_stop = std::hypot(points.x[stop], points.y[stop]);
+      if (d_stop > reach) reach = std::min(0.5f * (reach + d_stop), reach + kRoadEdgeMaxGapM);
+    }
     const auto b = static_cast<std::size_t>(azimuth_bin(points.y[far], points.x[far], lut.bins));
-    boundary[b] = std::max(boundary[b], std::sqrt(reach2));
+    boundary[b] = std::max(boundary[b], reach);
   }
   // "Connected end to end": a short run of empty bins takes the nearer of the two bins that enclose it.
   const int bins = lut.bins;

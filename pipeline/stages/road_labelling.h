@@ -85,6 +85,7 @@ struct RoadGradeWalk {
   float corridor_half_width_m = 2.5f;  // only points with |y| within this (the vehicle's path ahead and behind)
 };
 inline constexpr int kRoadGapBins = 3;
+inline constexpr float kRoadEdgeMaxGapM = 2.0f;  // E15: the reach grows by at most this towards the stopping return
 inline constexpr float kOccluderMinRiseM = 0.25f;  // E14: an occluder stands this far above the road (a kerb does not)
 inline constexpr int kRoadWalkSkip = 2;
 void road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,

@@ -262,7 +262,8 @@ TEST(RoadLabelling, TheCorridorAnchorAllowsForTheBodyPitch) {
 
 TEST(RoadLabelling, RoadAreaFollowsEachColumnUntilTheFirstNonRoadReturn) {
   // 3 rows x 4 columns pointing at 5, 95, 185, 275 degrees (bin centres of 10-degree bins); rows at 2, 4, 6 m. Column 0: all road -> reach 6 m.
-  // Column 1: road, not road, road -> reach 2 m. Columns 2-3: no road -> only the blind circle (1 m).
+  // Column 1: road, not road, road -> reach 2 m, the area 3 m (E15). Columns 2-3: no road -> only the blind circle
+  // (1 m).
   Cloud c;
   const auto dir = [](int k, float d) {
     const float a = (5.0f + 90.0f * static_cast<float>(k)) * kPi / 180.0f;
@@ -287,7 +288,9 @@ TEST(RoadLabelling, RoadAreaFollowsEachColumnUntilTheFirstNonRoadReturn) {
   EXPECT_EQ(at(0, 5.8f), 1);
   EXPECT_EQ(at(0, 6.5f), 0);
   EXPECT_EQ(at(1, 1.8f), 1);
-  EXPECT_EQ(at(1, 3.0f), 0);
+  // E15: the edge is put half way between the last road point (2 m) and the return that ended the walk (4 m).
+  EXPECT_EQ(at(1, 2.7f), 1);
+  EXPECT_EQ(at(1, 3.3f), 0);
   EXPECT_EQ(at(2, 0.8f), 1);  // blind circle
   EXPECT_EQ(at(2, 1.5f), 0);
 }
@@ -297,7 +300,8 @@ TEST(RoadLabelling, RoadAreaStepsOverShortRunsOfGroundThatIsNotRoad) {
   // Column 0: road, ground, road, road, road -> the one ground point is stepped over: reach 10 m.
   // Column 1: road, ground, ground, ground, road -> three in a row end the walk: reach 2 m.
   // Column 2: road, ground, road at z = 0.3 m (a step up beyond kMaxLinkStepM) -> reach 2 m.
-  // Column 3: road, obstacle, road -> an obstacle ends the walk: reach 2 m.
+  // Column 3: road, obstacle, road -> an obstacle ends the walk: reach 2 m. In each the area goes on half way to the
+  // first return past the last road point (E15): 3 m.
   Cloud c;
   const auto dir = [](int k, float d) {
     const float a = (5.0f + 90.0f * static_cast<float>(k)) * kPi / 180.0f;
@@ -330,11 +334,11 @@ TEST(RoadLabelling, RoadAreaStepsOverShortRunsOfGroundThatIsNotRoad) {
   EXPECT_EQ(at(0, 9.8f), 1);
   for (int k = 1; k < 4; ++k) {
     EXPECT_EQ(at(k, 1.8f), 1) << k;
-    EXPECT_EQ(at(k, 3.0f), 0) << k;
+    EXPECT_EQ(at(k, 3.3f), 0) << k;  // half way to the stopping return at 4 m (E15)
   }
   // Without labels: the paper's walk, every column ends at its first non-road return.
   road_area(c.view(), road, 5, 4, lut, 1.0f, scratch, area);
-  EXPECT_EQ(at(0, 3.0f), 0);
+  EXPECT_EQ(at(0, 3.3f), 0);
 }
 
 TEST(RoadLabelling, RoadAreaGoesOnPastAStandingObstacleToRoadAtTheRoadsHeight) {
@@ -383,14 +387,15 @@ TEST(RoadLabelling, RoadAreaGoesOnPastAStandingObstacleToRoadAtTheRoadsHeight) {
   EXPECT_EQ(at(0, 9.8f), 1);
   for (int k = 1; k < 4; ++k) {
     EXPECT_EQ(at(k, 1.8f), 1) << k;
-    EXPECT_EQ(at(k, 3.0f), 0) << k;
+    EXPECT_EQ(at(k, 3.3f), 0) << k;  // half way to the stopping return at 4 m (E15)
   }
 }
 
 TEST(RoadLabelling, RoadAreaGoesOnUpAGradeInTheCorridorUntilAStep) {
   // One column straight ahead (x, y = 0): road at 2 and 4 m (z 0), then ground, not road, climbing 15 %: 6 m (0.3),
-  // 8 m (0.6), 10 m (0.9) -> the walk reaches 10 m. Same with a step cell at 9 m: it ends at 8 m. Same with the
-  // last point 0.9 m above the one before (a wall foot, steeper than the 20 % grade): it ends at 8 m.
+  // 8 m (0.6), 10 m (0.9) -> the walk reaches 10 m. Same with a step cell at 9 m: it ends at 8 m, and the area half
+  // way to the 10 m return (E15), 9 m. Same with the last point 0.9 m above the one before (a wall foot, steeper
+  // than the 20 % grade): 9 m too.
   const GridShape g{120, 60, 0.2f, 10, 30};
   PolarLut lut;
   lut.build(g, 36);
@@ -411,13 +416,14 @@ TEST(RoadLabelling, RoadAreaGoesOnUpAGradeInTheCorridorUntilAStep) {
     grade.add(x, 0.0f, z);
   EXPECT_NEAR(reach(grade), 10.0f, 0.25f);
   step[static_cast<std::size_t>(g.cell_of(9.0f, 0.0f))] = 1;
-  EXPECT_NEAR(reach(grade), 8.0f, 0.25f);
+  EXPECT_NEAR(reach(grade), 9.0f, 0.25f);
   step.assign(g.cells(), 0);
   Cloud wall;
   for (const auto& [x, z] : {std::pair{2.0f, 0.0f}, {4.0f, 0.0f}, {6.0f, 0.3f}, {8.0f, 0.6f}, {10.0f, 1.5f}})
     wall.add(x, 0.0f, z);
-  EXPECT_NEAR(reach(wall), 8.0f, 0.25f);
-  // Without the grade walk the road ends with the road points (4 m); off the corridor the grade walk stops too.
+  EXPECT_NEAR(reach(wall), 9.0f, 0.25f);
+  // Without the grade walk the road ends with the road points (4 m; E15: 5 m); off the corridor the grade walk
+  // stops too.
   road_area(grade.view(), road, 5, 1, lut, 1.0f, scratch, area, label);
   EXPECT_EQ(area[static_cast<std::size_t>(g.cell_of(6.0f, 0.0f))], 0);
   Cloud aside;
