@@ -293,6 +293,8 @@ ReachableStage::ReachableStage(const config::Config& config)
   const std::size_t n = half_.cells();
   for (auto* v : {&ground_, &obstacle_, &mask_, &closed_, &reach_, &visited_, &scratch_}) v->assign(n, 0);
   queue_.assign(n, 0);
+  blocked_.assign(grid_.cells(), 0);
+  edge_scratch_.assign(grid_.cells(), 0);
   const auto side = static_cast<std::size_t>(2 * static_cast<int>(kMaxClosingCells) + 1);
   offsets_.assign(side * side, {0, 0});
   reconfigure(config.perception);
@@ -326,7 +328,9 @@ void ReachableStage::process(Frame& frame) noexcept {
   // Step 3: forward flood fill, then back to full resolution.
   forward_flood_fill(mask_, closed_, half_, queue_, reach_);
   upsample(reach_, half_, b.reachable, grid_);
+  std::copy(b.reach_mask.begin(), b.reach_mask.end(), blocked_.begin());  // obstacle or step, full resolution
   upsample(mask_, half_, b.reach_mask, grid_);
+  grow_reachable_edges(b.reachable, b.reach_mask, blocked_, closed_, obstacle_, grid_, half_, kEdgePasses, edge_scratch_);
 }
 
 // --------------------------------------------------------------------------------------------------------------- fusion

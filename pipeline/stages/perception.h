@@ -125,7 +125,8 @@ class ReachableStage final : public Stage {
   void reconfigure(const config::PerceptionConfig& perception) noexcept override;
 
   static constexpr int kAzimuthBins = 1440;  // line-mask resolution, 0.25 degree
-  static constexpr float kMaxClosingCells = 16.0f;  // d_th limit (6.4 m at 0.4 m cells): sizes the offset table
+  static constexpr float kMaxClosingCells = 16.0f;
+  static constexpr int kEdgePasses = 2;  // E16: full cells won back at each obstacle (a half cell is two)  // d_th limit (6.4 m at 0.4 m cells): sizes the offset table
 
  private:
   GridShape grid_, half_;
@@ -134,6 +135,7 @@ class ReachableStage final : public Stage {
   std::size_t offset_count_ = 0;
   std::vector<float> boundary_;
   std::vector<uint8_t> ground_, obstacle_, mask_, closed_, reach_, visited_, scratch_;
+  std::vector<uint8_t> blocked_, edge_scratch_;  // full resolution, grow_reachable_edges
   std::vector<int32_t> queue_;
 };
 

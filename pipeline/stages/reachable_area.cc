@@ -193,4 +193,29 @@ int forward_flood_fill(std::span<const uint8_t> mask, std::span<const uint8_t> c
   return static_cast<int>(tail);
 }
 
+void grow_reachable_edges(std::span<uint8_t> reachable, std::span<const uint8_t> mask, std::span<const uint8_t> blocked,
+                          std::span<const uint8_t> closed_half, std::span<const uint8_t> obstacle_half,
+                          const GridShape& full_grid, const GridShape& half_grid, int passes,
+                          std::span<uint8_t> scratch) noexcept {
+  const int rows = full_grid.rows, cols = full_grid.cols;
+  const auto ucols = static_cast<std::size_t>(cols), hcols = static_cast<std::size_t>(half_grid.cols);
+  for (int pass = 0; pass < passes; ++pass) {
+    std::copy(reachable.begin(), reachable.end(), scratch.begin());
+    const uint8_t* before = scratch.data();
+    for (int r = 0; r < rows; ++r) {
+      const std::size_t row = static_cast<std::size_t>(r) * ucols;
+      const std::size_t hrow = static_cast<std::size_t>(r / 2) * hcols;
+      for (int c = 0; c < cols; ++c) {
+        const std::size_t i = row + static_cast<std::size_t>(c);
+        if (before[i] || !mask[i] || blocked[i]) continue;
+        const std::size_t h = hrow + static_cast<std::size_t>(c / 2);
+        if (closed_half[h] && !obstacle_half[h]) continue;
+        const bool next_to_reach = (r > 0 && before[i - ucols]) || (r + 1 < rows && before[i + ucols]) ||
+                                   (c > 0 && before[i - 1]) || (c + 1 < cols && before[i + 1]);
+        if (next_to_reach) reachable[i] = 1;
+      }
+    }
+  }
+}
+
 }  // namespace drivable::pipeline

@@ -140,5 +140,28 @@ TEST(ReachableArea, DownAndUpSampling) {
   EXPECT_EQ(back[static_cast<std::size_t>(full.index(0, 0))], 0);
 }
 
+TEST(ReachableArea, EdgesGrowBackIntoFreeCellsOfObstacleHalfCellsButNotAcrossClosingLines) {
+  // E16. Full 6 x 6, half 3 x 3; the fill reached half column 0. Half cell (1, 1) is closed by one obstacle cell,
+  // full (2, 3); half cell (0, 1) is a closing line; half cell (2, 1) is free. Two passes win back two full cells
+  // beside the fill, except the obstacle cell and the closing line.
+  const GridShape full{6, 6, 0.2f, 0, 0};
+  const GridShape half = full.half();
+  std::vector<uint8_t> reach(full.cells(), 0), mask(full.cells(), 1), blocked(full.cells(), 0), scratch(full.cells());
+  for (int r = 0; r < 6; ++r)
+    for (int c = 0; c < 2; ++c) reach[static_cast<std::size_t>(full.index(r, c))] = 1;
+  blocked[static_cast<std::size_t>(full.index(2, 3))] = 1;
+  std::vector<uint8_t> closed(half.cells(), 0), obstacle(half.cells(), 0);
+  closed[static_cast<std::size_t>(half.index(1, 1))] = obstacle[static_cast<std::size_t>(half.index(1, 1))] = 1;
+  closed[static_cast<std::size_t>(half.index(0, 1))] = 1;
+  grow_reachable_edges(reach, mask, blocked, closed, obstacle, full, half, 2, scratch);
+  EXPECT_EQ(render(reach, 6, 6),
+            "####..\n"
+            "####..\n"
+            "####..\n"
+            "###...\n"
+            "##....\n"
+            "##....\n");
+}
+
 }  // namespace
 }  // namespace drivable::pipeline
