@@ -4,6 +4,11 @@
 #include <cstdlib>
 
 namespace drivable::pipeline {
+namespace {
+// E18 applies within +-11 degrees of the vehicle's heading or its reverse (|x| >= 5 |y|), where a kerb seen by a
+// ring steps along the ring, across the line of sight.
+constexpr int kSeamConeRatio = 5;
+}  // namespace
 
 int drop_radial_fill_steps(std::span<const float> g, std::span<const uint16_t> cell_points, const GridShape& grid,
                            const GroundModelParams& params, std::span<uint8_t> step_cell) noexcept {
@@ -19,8 +24,11 @@ int drop_radial_fill_steps(std::span<const float> g, std::span<const uint16_t> c
     const int dx = std::abs(r - grid.vehicle_row);
     for (int c = 0; c < grid.cols; ++c) {
       const auto i = static_cast<std::size_t>(grid.index(r, c));
-      if (!step_cell[i] || cell_points[i] != 0) continue;
+      if (!step_cell[i]) continue;
       const bool ahead = dx >= std::abs(c - grid.vehicle_col);
+      // E18: straight ahead and behind, a kerb along the road steps tangentially, so a radial step is a fill seam
+      // there even on a cell with returns (a ring on a grade); further aside such a kerb may step radially.
+      if (cell_points[i] != 0 && dx < kSeamConeRatio * std::abs(c - grid.vehicle_col)) continue;
       const int tr = ahead ? 0 : 1, tc = ahead ? 1 : 0;
       const float h = g[i];
       if (steps(h, at(r - tr, c - tc), step1) || steps(h, at(r + tr, c + tc), step1) ||

@@ -16,7 +16,9 @@ namespace drivable::pipeline {
 
 // Clears step_cell[c] for the step cells without returns (cell_points == 0) whose model height g differs from
 // neither tangential neighbour by more than params.max_step_m, nor from either cell two apart tangentially by more
-// than params.max_step2_m. Tangential = along the grid column (y) where the cell lies more ahead/behind than aside
+// than params.max_step2_m. Extension E18: within +-11 degrees of straight ahead or behind (|x| >= 5 |y|) the same
+// holds for cells with returns (a ring on a grade meets the fill from the next ring; a kerb along the road steps
+// tangentially there). Tangential = along the grid column (y) where the cell lies more ahead/behind than aside
 // of the vehicle (|x| >= |y|), along the row (x) otherwise. Returns the cells cleared.
 int drop_radial_fill_steps(std::span<const float> g, std::span<const uint16_t> cell_points, const GridShape& grid,
                            const GroundModelParams& params, std::span<uint8_t> step_cell) noexcept;

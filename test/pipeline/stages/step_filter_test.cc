@@ -1,4 +1,4 @@
-// Fill seams versus kerbs (step_filter.h, E11).
+// Fill seams versus kerbs (step_filter.h, E11 and E18).
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -11,8 +11,9 @@ namespace {
 
 TEST(StepFilter, AFillSeamAlongTheLineOfSightIsNoStepButAKerbAcrossItIs) {
   // Vehicle at cell (10, 10) of 40 x 21. Ahead (rows 20-21), the model height jumps 0.3 m from row 20 to row 21 (two
-  // fills meeting): radial, the cells have no returns -> cleared. At rows 30-31 the same jump, but cell (31, 10) has a
-  // return -> kept. In row 25, columns 14 | 15 step 0.15 m sideways (a kerb seen ahead, tangential) -> kept.
+  // fills meeting): radial, the cells have no returns -> cleared. At rows 30-31 the same jump on cells with returns:
+  // (31, 10) lies straight ahead -> cleared too (E18, a ring on a grade); (31, 16) lies 16 degrees aside, outside
+  // E18's cone -> kept. In row 25, columns 14 | 15 step 0.15 m sideways (a kerb seen ahead, tangential) -> kept.
   const GridShape g{40, 21, 0.2f, 10, 10};
   const GroundModelParams p;
   const float flat = g_from_height(0.0f, p.height_limit_m), high = g_from_height(0.3f, p.height_limit_m);
@@ -27,11 +28,14 @@ TEST(StepFilter, AFillSeamAlongTheLineOfSightIsNoStepButAKerbAcrossItIs) {
   step[at(21, 10)] = 1;
   step[at(31, 10)] = 1;
   points[at(31, 10)] = 3;
+  step[at(31, 16)] = 1;
+  points[at(31, 16)] = 3;
   for (int c = 15; c < g.cols; ++c) model[at(25, c)] = g_from_height(0.45f, p.height_limit_m);
   step[at(25, 15)] = 1;
-  EXPECT_EQ(drop_radial_fill_steps(model, points, g, p, step), 1);
+  EXPECT_EQ(drop_radial_fill_steps(model, points, g, p, step), 2);
   EXPECT_EQ(step[at(21, 10)], 0);
-  EXPECT_EQ(step[at(31, 10)], 1);
+  EXPECT_EQ(step[at(31, 10)], 0);
+  EXPECT_EQ(step[at(31, 16)], 1);
   EXPECT_EQ(step[at(25, 15)], 1);
 }
 
