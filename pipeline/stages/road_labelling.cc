@@ -434,7 +434,9 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
       if (behind_obstacle) {
         // Only something standing (a kerb face is lower) hides road; the road past it is at the road's height.
         const bool ground_return = road[i] || (!point_label.empty() && point_label[i] == static_cast<uint8_t>(PointLabel::kGround));
-        if (!ground_return || occluder_rise < kOccluderMinRiseM || std::abs(points.z[i] - last_z) > kMaxLinkStepM) {
+        const float hidden = std::hypot(points.x[i] - last_x, points.y[i] - last_y);
+        if (!ground_return || occluder_rise < kOccluderMinRiseM || std::abs(points.z[i] - last_z) > kMaxLinkStepM ||
+            hidden > kOccludedGapM) {
           stop = pending != kNoStop ? pending : i;
           break;
         }

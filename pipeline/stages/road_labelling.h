@@ -86,6 +86,7 @@ struct RoadGradeWalk {
 };
 inline constexpr int kRoadGapBins = 3;
 inline constexpr float kRoadEdgeMaxGapM = 2.0f;  // E15: the reach grows by at most this towards the stopping return
+inline constexpr float kOccludedGapM = 10.0f;       // E14: the road resumes at most this far past the last road point
 inline constexpr float kOccluderMinRiseM = 0.25f;  // E14: an occluder stands this far above the road (a kerb does not)
 inline constexpr int kRoadWalkSkip = 2;
 void road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
