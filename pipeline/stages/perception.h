@@ -125,8 +125,8 @@ class ReachableStage final : public Stage {
   void reconfigure(const config::PerceptionConfig& perception) noexcept override;
 
   static constexpr int kAzimuthBins = 1440;  // line-mask resolution, 0.25 degree
-  static constexpr float kMaxClosingCells = 16.0f;
-  static constexpr int kEdgePasses = 2;  // E16: full cells won back at each obstacle (a half cell is two)  // d_th limit (6.4 m at 0.4 m cells): sizes the offset table
+  static constexpr float kMaxClosingCells = 16.0f;  // d_th limit (6.4 m at 0.4 m cells): sizes the offset table
+  static constexpr int kEdgePasses = 2;             // E16: full cells won back at each obstacle (a half cell is two)
 
  private:
   GridShape grid_, half_;
