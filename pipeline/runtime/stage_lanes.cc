@@ -4,7 +4,6 @@
 
 #include <chrono>
 
-#include "pipeline/stages/step_filter.h"
 
 namespace drivable::pipeline::runtime {
 namespace {
@@ -76,7 +75,7 @@ void Lane::loop() noexcept {
 // --------------------------------------------------------------------------------------------------------------- runner
 
 LaneRunner::LaneRunner(StageList& stages, Lane* lane, const config::Config& config, Options options)
-    : stages_(stages), lane_(lane), options_(options), grid_(GridShape::from(config.grid)) {
+    : stages_(stages), lane_(lane), options_(options) {
   const int road = index_of(stages_, "road");
   const int reachable = index_of(stages_, "reachable");
   // Only the pair the data flow allows (see stage_lanes.h): anything else runs in order.
@@ -87,11 +86,7 @@ LaneRunner::LaneRunner(StageList& stages, Lane* lane, const config::Config& conf
   reconfigure(config.perception);
 }
 
-void LaneRunner::reconfigure(const config::PerceptionConfig& perception) noexcept {
-  // As RoadStage::reconfigure sets its fill_params_ (the other fields keep their defaults there too).
-  fill_params_ = GroundModelParams{};
-  fill_params_.height_limit_m = static_cast<float>(perception.ground_height_limit_m);
-}
+void LaneRunner::reconfigure(const config::PerceptionConfig&) noexcept {}
 
 void LaneRunner::run_serial(std::size_t begin, std::size_t end, Frame& frame, std::span<int64_t> stage_ns) noexcept {
   int64_t t = stage_ns.empty() ? 0 : monotonic_ns();
@@ -122,8 +117,6 @@ void LaneRunner::run(Frame& frame, std::span<int64_t> stage_ns) noexcept {
   const auto road = static_cast<std::size_t>(road_), reachable = static_cast<std::size_t>(reachable_);
   run_serial(0, road, frame, stage_ns);
   const int64_t t0 = monotonic_ns();
-  // The road stage's first step, done here so that road and reachable then only read step_cell (stage_lanes.h).
-  drop_radial_fill_steps(b.ground_g, b.cell_points, grid_, fill_params_, frame.perception.step_cell);
   lane_frame_ = &frame;
   lane_->post(LaneTask{&LaneRunner::run_on_lane, this});
   stages_[road]->process(frame);

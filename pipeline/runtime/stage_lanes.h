@@ -2,12 +2,9 @@
 // task to and waits for, and the runner that uses it to run two independent stages of one scan at the same time.
 //
 // After the ground stage, road (Eqs. 8-9, M2) and reachable (Section 3.1, M3) read the same ground outputs and write
-// disjoint buffers (road: road_pixel, road_area; reachable: reach_mask, reachable), and fusion needs both. The one
-// exception is the E11 seam filter (drop_radial_fill_steps) that road applies to step_cell first, which reachable
-// reads: the runner applies it before the fork (it is idempotent, so road's own call then writes nothing) and road
-// and reachable then only read step_cell. So road runs on the perception thread while reachable runs on the lane.
-// The prelude copies road's E11 parameters (a divergence shows in the LaneRunner tests as differing step_cell); it
-// goes away when the filter moves to the end of the ground stage, whose steps it refines.
+// disjoint buffers (road: road_pixel, road_area; reachable: reach_mask, reachable), and fusion needs both; both only
+// read step_cell (the E11 seam filter runs at the end of the ground stage). So road runs on the perception thread
+// while reachable runs on the lane.
 //
 // Lane is setup code to build and destroy (starts / joins its thread); post() and wait() are hot path: no
 // allocation, no lock, no exception; wait() spins briefly, then sleeps on a futex doorbell.
@@ -20,7 +17,6 @@
 
 #include "config/config.h"
 #include "pipeline/runtime/doorbell.h"
-#include "pipeline/stages/ground_model.h"
 #include "pipeline/stages/stage.h"
 
 namespace drivable::pipeline::runtime {
@@ -72,8 +68,7 @@ class Lane {
 class LaneRunner {
  public:
   struct Options {
-    // The image the stage list was built for (the road stage skips other images, and so must the fork's E11
-    // prelude, to stay bit-identical with the serial order).
+    // The image the stage list was built for (other images run in order: the road stage skips them).
     int image_rows = 0, image_cols = 0;
   };
 
@@ -83,7 +78,8 @@ class LaneRunner {
   // Runs every stage on `frame`. stage_ns (size >= stages.size(), or empty) receives each stage's own duration in
   // ns, measured on the thread that ran it; stages side by side overlap in wall time.
   void run(Frame& frame, std::span<int64_t> stage_ns) noexcept;
-  // Applies the thresholds the runner itself uses (call between two scans, with the stages' reconfigure()).
+  // Call between two scans, with the stages' reconfigure(). The runner has no threshold of its own (the E11 filter
+  // it once applied moved into the ground stage); kept so that the reconfiguration path stays one call per part.
   void reconfigure(const config::PerceptionConfig& perception) noexcept;
 
   // True when run() forks: a lane was given and the chain has road directly followed by reachable.
@@ -99,8 +95,6 @@ class LaneRunner {
   Lane* lane_;
   Options options_;
   int road_ = -1, reachable_ = -1;
-  GridShape grid_;
-  GroundModelParams fill_params_;  // the road stage's E11 parameters (perception.cc, RoadStage::reconfigure)
   Frame* lane_frame_ = nullptr;    // the frame the lane works on (written before post, read by the lane)
   int64_t lane_ns_ = 0;            // written by the lane, read after wait()
 };

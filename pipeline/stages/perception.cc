@@ -234,6 +234,9 @@ void GroundStage::process(Frame& frame) noexcept {
   }
   fill_box_except(std::span<uint8_t>(b.step_cell), grid_, old_box, g_b_box_, uint8_t{0});
   mark_steps_box(b.ground_g, grid_, g_b_box_, params_, b.step_cell);
+  // Steps that are only the seam of two fills do not block (E11, E18): done here, with the steps, so that road and
+  // reachable (side by side on two lanes, docs/runtime.md) only read step_cell.
+  drop_radial_fill_steps(b.ground_g, b.cell_points, grid_, g_b_box_, params_, b.step_cell);
   b.ground_box = g_b_box_;
   b.ground_box_known = true;
   fill_box_except(std::span<uint8_t>(b.obstacle_cell), grid_, old_counts, cells, uint8_t{0});
@@ -277,7 +280,6 @@ void RoadStage::reconfigure(const config::PerceptionConfig& p) noexcept {
   distance_factor_ = static_cast<float>(p.distance_smoothness_factor);
   min_component_ = p.min_road_component;
   blind_margin_m_ = static_cast<float>(p.blind_radius_margin_m);
-  fill_params_.height_limit_m = static_cast<float>(p.ground_height_limit_m);
 }
 
 void RoadStage::process(Frame& frame) noexcept {
@@ -289,9 +291,6 @@ void RoadStage::process(Frame& frame) noexcept {
     std::fill(b.road_area.begin(), b.road_area.end(), uint8_t{0});
     return;
   }
-  // Steps that are only the seam of two fills do not block (E11). Before the road labels, which read only the steps
-  // of cells with returns (unchanged), for the grade walk of the road area (E12) and the reachable area.
-  drop_radial_fill_steps(b.ground_g, b.cell_points, grid_, fill_params_, b.step_cell);
   const auto height = static_cast<float>(b.sensor_height_m), tilt = static_cast<float>(b.sensor_tilt_deg);
   distance_thresholds(row_elevation_deg_, cols, height, tilt, distance_factor_, max_distance_m_, s_dth_);
   neighbour_strides(row_elevation_deg_, cols, height, 0.0f, smoothness_.min_neighbour_spacing_m, max_distance_m_,

@@ -116,7 +116,6 @@ class RoadStage final : public Stage {
   std::vector<float> s_dth_, boundary_, gaps_;
   std::vector<int32_t> stride_, index_, parent_, size_;
   std::vector<uint8_t> candidate_, road_labels_;
-  GroundModelParams fill_params_;  // H and the step thresholds, for drop_radial_fill_steps
 };
 
 // Reachable area M3 (Section 3.1) on the half-resolution grid.

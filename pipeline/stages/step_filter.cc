@@ -12,6 +12,11 @@ constexpr int kSeamConeRatio = 5;
 
 int drop_radial_fill_steps(std::span<const float> g, std::span<const uint16_t> cell_points, const GridShape& grid,
                            const GroundModelParams& params, std::span<uint8_t> step_cell) noexcept {
+  return drop_radial_fill_steps(g, cell_points, grid, CellBox::whole(grid), params, step_cell);
+}
+
+int drop_radial_fill_steps(std::span<const float> g, std::span<const uint16_t> cell_points, const GridShape& grid,
+                           const CellBox& box, const GroundModelParams& params, std::span<uint8_t> step_cell) noexcept {
   // Thresholds in the grey units of G (Eq. 5).
   const float step1 = params.max_step_m * 255.0f / params.height_limit_m;
   const float step2 = params.max_step2_m * 255.0f / params.height_limit_m;
@@ -20,9 +25,9 @@ int drop_radial_fill_steps(std::span<const float> g, std::span<const uint16_t> c
   };
   const auto steps = [](float a, float b, float limit) { return a > 0.0f && b > 0.0f && std::abs(a - b) > limit; };
   int cleared = 0;
-  for (int r = 0; r < grid.rows; ++r) {
+  for (int r = box.row0; r < box.row1; ++r) {
     const int dx = std::abs(r - grid.vehicle_row);
-    for (int c = 0; c < grid.cols; ++c) {
+    for (int c = box.col0; c < box.col1; ++c) {
       const auto i = static_cast<std::size_t>(grid.index(r, c));
       if (!step_cell[i]) continue;
       const bool ahead = dx >= std::abs(c - grid.vehicle_col);

@@ -22,5 +22,8 @@ namespace drivable::pipeline {
 // of the vehicle (|x| >= |y|), along the row (x) otherwise. Returns the cells cleared.
 int drop_radial_fill_steps(std::span<const float> g, std::span<const uint16_t> cell_points, const GridShape& grid,
                            const GroundModelParams& params, std::span<uint8_t> step_cell) noexcept;
+// The same over the cells of `box` only (the step cells lie there: the ground stage's box of G).
+int drop_radial_fill_steps(std::span<const float> g, std::span<const uint16_t> cell_points, const GridShape& grid,
+                           const CellBox& box, const GroundModelParams& params, std::span<uint8_t> step_cell) noexcept;
 
 }  // namespace drivable::pipeline
