@@ -335,7 +335,7 @@ ReachableStage::ReachableStage(const config::Config& config)
   for (auto* v : {&ground_, &obstacle_, &mask_, &closed_, &reach_, &visited_, &scratch_}) v->assign(n, 0);
   queue_.assign(n, 0);
   blocked_.assign(grid_.cells(), 0);
-  edge_scratch_.assign(grid_.cells(), 0);
+  edge_scratch_.assign(grow_edges_scratch(grid_), 0);
   const auto side = static_cast<std::size_t>(2 * static_cast<int>(kMaxClosingCells) + 1);
   offsets_.assign(side * side, {0, 0});
   reconfigure(config.perception);

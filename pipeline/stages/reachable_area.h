@@ -52,7 +52,12 @@ int forward_flood_fill(std::span<const uint8_t> mask, std::span<const uint8_t> c
 // Extension E16 (docs/perception.md): the half-resolution fill loses up to a half cell at every obstacle (a half
 // cell with one obstacle cell is closed whole). `passes` times, a full cell joins `reachable` when a 4-neighbour is
 // reachable, it lies in `mask`, it is not `blocked` (obstacle or step cell) and its half cell is not a closing line
-// (closed but not an obstacle: lines drawn between obstacle clusters stay shut). `scratch` has one entry per full cell.
+// (closed but not an obstacle: lines drawn between obstacle clusters stay shut). `reachable`, `mask` and `blocked`
+// hold 0 or 1. `scratch` has one entry per full cell
+// plus two rows (grow_edges_scratch).
+[[nodiscard]] constexpr std::size_t grow_edges_scratch(const GridShape& g) noexcept {
+  return static_cast<std::size_t>(g.rows + 2) * static_cast<std::size_t>(g.cols);
+}
 void grow_reachable_edges(std::span<uint8_t> reachable, std::span<const uint8_t> mask, std::span<const uint8_t> blocked,
                           std::span<const uint8_t> closed_half, std::span<const uint8_t> obstacle_half,
                           const GridShape& full_grid, const GridShape& half_grid, int passes,

@@ -146,7 +146,8 @@ TEST(ReachableArea, EdgesGrowBackIntoFreeCellsOfObstacleHalfCellsButNotAcrossClo
   // beside the fill, except the obstacle cell and the closing line.
   const GridShape full{6, 6, 0.2f, 0, 0};
   const GridShape half = full.half();
-  std::vector<uint8_t> reach(full.cells(), 0), mask(full.cells(), 1), blocked(full.cells(), 0), scratch(full.cells());
+  std::vector<uint8_t> reach(full.cells(), 0), mask(full.cells(), 1), blocked(full.cells(), 0),
+      scratch(grow_edges_scratch(full));
   for (int r = 0; r < 6; ++r)
     for (int c = 0; c < 2; ++c) reach[static_cast<std::size_t>(full.index(r, c))] = 1;
   blocked[static_cast<std::size_t>(full.index(2, 3))] = 1;
