@@ -5,6 +5,22 @@
 #include <limits>
 
 namespace drivable::pipeline {
+namespace {
+
+// floor[b] = the lowest of `block_min` over block b and its 8 neighbours (brows x bcols blocks).
+void block_floor(std::span<const float> block_min, int brows, int bcols, std::span<float> floor) noexcept {
+  const auto ucols = static_cast<std::size_t>(bcols);
+  for (int br = 0; br < brows; ++br)
+    for (int bc = 0; bc < bcols; ++bc) {
+      float m = std::numeric_limits<float>::infinity();
+      for (int rr = std::max(0, br - 1); rr <= std::min(brows - 1, br + 1); ++rr)
+        for (int cc = std::max(0, bc - 1); cc <= std::min(bcols - 1, bc + 1); ++cc)
+          m = std::min(m, block_min[static_cast<std::size_t>(rr) * ucols + static_cast<std::size_t>(cc)]);
+      floor[static_cast<std::size_t>(br) * ucols + static_cast<std::size_t>(bc)] = m;
+    }
+}
+
+}  // namespace
 
 int drop_overhead_cells(const GridShape& grid, float clearance_m, const PointsView& points,
                         std::span<int32_t> pixel_cell, const CellStats& stats, std::span<float> block_min) noexcept {
@@ -26,15 +42,7 @@ int drop_overhead_cells(const GridShape& grid, float clearance_m, const PointsVi
     m = std::min(m, points.z[i]);
   }
   const std::span<float> floor = block_min.subspan(nblocks, nblocks);
-  for (int br = 0; br < brows; ++br)
-    for (int bc = 0; bc < bcols; ++bc) {
-      float m = kInf;
-      for (int rr = std::max(0, br - 1); rr <= std::min(brows - 1, br + 1); ++rr)
-        for (int cc = std::max(0, bc - 1); cc <= std::min(bcols - 1, bc + 1); ++cc)
-          m = std::min(m, block_min[static_cast<std::size_t>(rr) * static_cast<std::size_t>(bcols) +
-                                    static_cast<std::size_t>(cc)]);
-      floor[static_cast<std::size_t>(br) * static_cast<std::size_t>(bcols) + static_cast<std::size_t>(bc)] = m;
-    }
+  block_floor(block_min.first(nblocks), brows, bcols, floor);
   // Once a cell is dropped its min_z is +inf, so its later pixels meet the test too: one pass decides per cell.
   int dropped = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -71,15 +79,7 @@ OverheadResult drop_and_clip_overhead(const GridShape& grid, const CellBox& box,
     }
   }
   const std::span<float> floor = block_min.subspan(nblocks, nblocks);
-  for (int br = 0; br < brows; ++br)
-    for (int bc = 0; bc < bcols; ++bc) {
-      float m = kInf;
-      for (int rr = std::max(0, br - 1); rr <= std::min(brows - 1, br + 1); ++rr)
-        for (int cc = std::max(0, bc - 1); cc <= std::min(bcols - 1, bc + 1); ++cc)
-          m = std::min(m, block_min[static_cast<std::size_t>(rr) * static_cast<std::size_t>(bcols) +
-                                    static_cast<std::size_t>(cc)]);
-      floor[static_cast<std::size_t>(br) * static_cast<std::size_t>(bcols) + static_cast<std::size_t>(bc)] = m;
-    }
+  block_floor(block_min.first(nblocks), brows, bcols, floor);
   // Per cell: dropped (drop_overhead_cells' test), else tall (some point may be above min + clearance).
   bool tall_cells = false;
   for (int r = box.row0; r < box.row1; ++r) {

@@ -25,6 +25,17 @@ struct Cloud {
 
 constexpr float kPi = std::numbers::pi_v<float>;
 
+// The road-area tests: four range-map columns pointing at 5, 95, 185, 275 degrees (bin centres of 10-degree bins).
+std::pair<float, float> column_point(int k, float d) {
+  const float a = (5.0f + 90.0f * static_cast<float>(k)) * kPi / 180.0f;
+  return {d * std::cos(a), d * std::sin(a)};
+}
+// The area cell at distance d along column k.
+uint8_t area_at(const std::vector<uint8_t>& area, const GridShape& g, int k, float d) {
+  const auto [x, y] = column_point(k, d);
+  return area[static_cast<std::size_t>(g.cell_of(x, y))];
+}
+
 TEST(RoadLabelling, FlatGroundSpacingFromTheBeamTable) {
   // h = 1.73 m, beam at -10 deg meets the ground at 1.73 / tan(10 deg) = 9.8113 m; one column of 2048 is
   // 2 pi / 2048 rad, so the spacing is 0.030101 m and S_dth = 1.75 x that = 0.052676 m.
@@ -265,12 +276,8 @@ TEST(RoadLabelling, RoadAreaFollowsEachColumnUntilTheFirstNonRoadReturn) {
   // Column 1: road, not road, road -> reach 2 m, the area 3 m (E15). Columns 2-3: no road -> only the blind circle
   // (1 m).
   Cloud c;
-  const auto dir = [](int k, float d) {
-    const float a = (5.0f + 90.0f * static_cast<float>(k)) * kPi / 180.0f;
-    return std::pair<float, float>{d * std::cos(a), d * std::sin(a)};
-  };
   for (float d : {2.0f, 4.0f, 6.0f}) {
-    for (int k = 0; k < 4; ++k) c.add(dir(k, d).first, dir(k, d).second, 0.0f);
+    for (int k = 0; k < 4; ++k) c.add(column_point(k, d).first, column_point(k, d).second, 0.0f);
   }
   const std::vector<uint8_t> road{1, 1, 0, 0,  //
                                   1, 0, 0, 0,  //
@@ -281,10 +288,7 @@ TEST(RoadLabelling, RoadAreaFollowsEachColumnUntilTheFirstNonRoadReturn) {
   std::vector<float> scratch(72);
   std::vector<uint8_t> area(g.cells());
   road_area(c.view(), road, 3, 4, lut, 1.0f, scratch, area);
-  const auto at = [&](int k, float d) {
-    const auto [x, y] = dir(k, d);
-    return area[static_cast<std::size_t>(g.cell_of(x, y))];
-  };
+  const auto at = [&](int k, float d) { return area_at(area, g, k, d); };
   EXPECT_EQ(at(0, 5.8f), 1);
   EXPECT_EQ(at(0, 6.5f), 0);
   EXPECT_EQ(at(1, 1.8f), 1);
@@ -303,12 +307,8 @@ TEST(RoadLabelling, RoadAreaStepsOverShortRunsOfGroundThatIsNotRoad) {
   // Column 3: road, obstacle, road -> an obstacle ends the walk: reach 2 m. In each the area goes on half way to the
   // first return past the last road point (E15): 3 m.
   Cloud c;
-  const auto dir = [](int k, float d) {
-    const float a = (5.0f + 90.0f * static_cast<float>(k)) * kPi / 180.0f;
-    return std::pair<float, float>{d * std::cos(a), d * std::sin(a)};
-  };
   for (float d : {2.0f, 4.0f, 6.0f, 8.0f, 10.0f}) {
-    for (int k = 0; k < 4; ++k) c.add(dir(k, d).first, dir(k, d).second, (k == 2 && d > 5.0f) ? 0.3f : 0.0f);
+    for (int k = 0; k < 4; ++k) c.add(column_point(k, d).first, column_point(k, d).second, (k == 2 && d > 5.0f) ? 0.3f : 0.0f);
   }
   const std::vector<uint8_t> road{1, 1, 1, 1,  //
                                   0, 0, 0, 0,  //
@@ -326,10 +326,7 @@ TEST(RoadLabelling, RoadAreaStepsOverShortRunsOfGroundThatIsNotRoad) {
   lut.build(g, 36);
   std::vector<float> scratch(72);
   std::vector<uint8_t> area(g.cells());
-  const auto at = [&](int k, float d) {
-    const auto [x, y] = dir(k, d);
-    return area[static_cast<std::size_t>(g.cell_of(x, y))];
-  };
+  const auto at = [&](int k, float d) { return area_at(area, g, k, d); };
   road_area(c.view(), road, 5, 4, lut, 1.0f, scratch, area, label);
   EXPECT_EQ(at(0, 9.8f), 1);
   for (int k = 1; k < 4; ++k) {
@@ -348,10 +345,6 @@ TEST(RoadLabelling, RoadAreaGoesOnPastAStandingObstacleToRoadAtTheRoadsHeight) {
   // Column 2: a ditch's wall (0.5 m down), road beyond -> reach 2 m.
   // Column 3: a car, but the ground beyond is 0.3 m higher (another level) -> reach 2 m.
   Cloud c;
-  const auto dir = [](int k, float d) {
-    const float a = (5.0f + 90.0f * static_cast<float>(k)) * kPi / 180.0f;
-    return std::pair<float, float>{d * std::cos(a), d * std::sin(a)};
-  };
   const float obstacle_z[4] = {1.0f, 0.12f, -0.5f, 1.0f};
   int row = 0;
   for (float d : {2.0f, 4.0f, 6.0f, 8.0f, 10.0f}) {
@@ -359,7 +352,7 @@ TEST(RoadLabelling, RoadAreaGoesOnPastAStandingObstacleToRoadAtTheRoadsHeight) {
       float z = 0.0f;
       if (row == 1 || row == 2) z = obstacle_z[k] + (row == 2 && k == 0 ? 0.2f : 0.0f);
       if (row >= 3 && k == 3) z = 0.3f;
-      c.add(dir(k, d).first, dir(k, d).second, z);
+      c.add(column_point(k, d).first, column_point(k, d).second, z);
     }
     ++row;
   }
@@ -379,10 +372,7 @@ TEST(RoadLabelling, RoadAreaGoesOnPastAStandingObstacleToRoadAtTheRoadsHeight) {
   lut.build(g, 36);
   std::vector<float> scratch(72);
   std::vector<uint8_t> area(g.cells());
-  const auto at = [&](int k, float d) {
-    const auto [x, y] = dir(k, d);
-    return area[static_cast<std::size_t>(g.cell_of(x, y))];
-  };
+  const auto at = [&](int k, float d) { return area_at(area, g, k, d); };
   road_area(c.view(), road, 5, 4, lut, 1.0f, scratch, area, label);
   EXPECT_EQ(at(0, 9.8f), 1);
   for (int k = 1; k < 4; ++k) {
