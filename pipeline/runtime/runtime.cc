@@ -162,7 +162,7 @@ void Runtime::start() {
   }
   // The daemon's stage factory builds the stages for the first sensor's image (daemon.cc).
   const auto& g = sensors_.front()->setup.geometry;
-  runner_ = std::make_unique<LaneRunner>(stages_, lane_.get(), config_, LaneRunner::Options{g.rows, g.cols});
+  runner_ = std::make_unique<LaneRunner>(stages_, lane_.get(), LaneRunner::Options{g.rows, g.cols});
   perception_ = std::thread([this] { perception_loop(); });
   place(perception_, "perception");
   output_ = std::thread([this] { output_loop(); });
@@ -344,7 +344,6 @@ void Runtime::apply_reconfiguration() noexcept {
   int expected = 1;
   if (!reconfig_state_.compare_exchange_strong(expected, 2, std::memory_order_acquire)) return;
   for (auto& st : stages_) st->reconfigure(reconfig_value_);
-  if (runner_) runner_->reconfigure(reconfig_value_);
   reconfig_state_.store(0, std::memory_order_release);
   reconfig_applied_.fetch_add(1, std::memory_order_relaxed);
 }

@@ -74,7 +74,7 @@ void Lane::loop() noexcept {
 
 // --------------------------------------------------------------------------------------------------------------- runner
 
-LaneRunner::LaneRunner(StageList& stages, Lane* lane, const config::Config& config, Options options)
+LaneRunner::LaneRunner(StageList& stages, Lane* lane, Options options)
     : stages_(stages), lane_(lane), options_(options) {
   const int road = index_of(stages_, "road");
   const int reachable = index_of(stages_, "reachable");
@@ -83,10 +83,7 @@ LaneRunner::LaneRunner(StageList& stages, Lane* lane, const config::Config& conf
     road_ = road;
     reachable_ = reachable;
   }
-  reconfigure(config.perception);
 }
-
-void LaneRunner::reconfigure(const config::PerceptionConfig&) noexcept {}
 
 void LaneRunner::run_serial(std::size_t begin, std::size_t end, Frame& frame, std::span<int64_t> stage_ns) noexcept {
   int64_t t = stage_ns.empty() ? 0 : monotonic_ns();

@@ -15,7 +15,6 @@
 #include <span>
 #include <thread>
 
-#include "config/config.h"
 #include "pipeline/runtime/doorbell.h"
 #include "pipeline/stages/stage.h"
 
@@ -73,14 +72,11 @@ class LaneRunner {
   };
 
   // `stages` and `lane` (nullptr = serial) must outlive the runner. Setup: finds the stages by name().
-  LaneRunner(StageList& stages, Lane* lane, const config::Config& config, Options options);
+  LaneRunner(StageList& stages, Lane* lane, Options options);
 
   // Runs every stage on `frame`. stage_ns (size >= stages.size(), or empty) receives each stage's own duration in
   // ns, measured on the thread that ran it; stages side by side overlap in wall time.
   void run(Frame& frame, std::span<int64_t> stage_ns) noexcept;
-  // Call between two scans, with the stages' reconfigure(). The runner has no threshold of its own (the E11 filter
-  // it once applied moved into the ground stage); kept so that the reconfiguration path stays one call per part.
-  void reconfigure(const config::PerceptionConfig& perception) noexcept;
 
   // True when run() forks: a lane was given and the chain has road directly followed by reachable.
   [[nodiscard]] bool forks() const noexcept { return lane_ != nullptr && road_ >= 0; }

@@ -119,7 +119,7 @@ struct Chain {
         stages(pipeline::make_perception_stages(cfg, geometry)),
         frames(4),
         lane(lanes >= 2 ? std::make_unique<pipeline::runtime::Lane>() : nullptr),
-        runner(stages, lane.get(), cfg, {geometry.rows, geometry.cols}) {
+        runner(stages, lane.get(), {geometry.rows, geometry.cols}) {
     for (auto& f : frames) f.allocate(cfg, geometry.rows, geometry.cols, 1);
   }
 

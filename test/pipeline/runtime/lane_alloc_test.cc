@@ -53,7 +53,7 @@ TEST(LaneAllocation, NoOperatorNewWhileTheRunnerForks) {
   test::make_scene_frame(config, p, elevations, *scene);
   StageList stages = make_perception_stages(config, geometry);
   Lane lane;
-  LaneRunner runner(stages, &lane, config, {geometry.rows, geometry.cols});
+  LaneRunner runner(stages, &lane, {geometry.rows, geometry.cols});
   ASSERT_TRUE(runner.forks());
   std::vector<int64_t> ns(stages.size(), 0);
   scene->frame.pose.valid = true;

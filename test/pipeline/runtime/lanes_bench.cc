@@ -57,7 +57,7 @@ struct SyntheticSetup {
 void BM_SyntheticChain(benchmark::State& state) {
   static SyntheticSetup s;
   std::unique_ptr<Lane> lane = state.range(0) >= 2 ? std::make_unique<Lane>() : nullptr;
-  LaneRunner runner(s.stages, lane.get(), s.config, {s.geometry.rows, s.geometry.cols});
+  LaneRunner runner(s.stages, lane.get(), {s.geometry.rows, s.geometry.cols});
   std::vector<double> times;
   times.reserve(100000);
   for (auto _ : state) {
@@ -91,7 +91,7 @@ struct SimSetup {
 void BM_SimChain(benchmark::State& state) {
   static SimSetup s;
   std::unique_ptr<Lane> lane = state.range(0) >= 2 ? std::make_unique<Lane>() : nullptr;
-  LaneRunner runner(s.stages, lane.get(), s.seq.config, {s.seq.geometry.rows, s.seq.geometry.cols});
+  LaneRunner runner(s.stages, lane.get(), {s.seq.geometry.rows, s.seq.geometry.cols});
   std::vector<double> times;
   times.reserve(100000);
   std::size_t next = 0;

@@ -19,7 +19,7 @@ void expect_lanes_match_serial(const test::SimScanSequence& seq) {
   StageList serial_stages = make_perception_stages(seq.config, seq.geometry);
   StageList lane_stages = make_perception_stages(seq.config, seq.geometry);
   Lane lane;
-  LaneRunner runner(lane_stages, &lane, seq.config, {seq.geometry.rows, seq.geometry.cols});
+  LaneRunner runner(lane_stages, &lane, {seq.geometry.rows, seq.geometry.cols});
   ASSERT_TRUE(runner.forks());
   auto serial = std::make_unique<Frame>();
   auto forked = std::make_unique<Frame>();

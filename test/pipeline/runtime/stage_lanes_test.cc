@@ -87,7 +87,7 @@ TEST(LaneRunner, RunsInListOrderWhenReachableDoesNotFollowRoad) {
   for (const char* n : {"ground", "road", "fusion", "reachable"}) stages.push_back(std::make_unique<Recorder>(n, log));
   Lane lane;
   const config::Config config;
-  LaneRunner runner(stages, &lane, config, {});
+  LaneRunner runner(stages, &lane, {});
   EXPECT_FALSE(runner.forks());
   Frame frame;
   runner.run(frame, {});
@@ -113,11 +113,11 @@ TEST(LaneRunner, FindsRoadAndReachableOfTheChainByName) {
   Scene s(512, true);
   StageList stages = make_perception_stages(s.config, s.geometry);
   Lane lane;
-  LaneRunner with_lane(stages, &lane, s.config, {s.geometry.rows, s.geometry.cols});
+  LaneRunner with_lane(stages, &lane, {s.geometry.rows, s.geometry.cols});
   EXPECT_TRUE(with_lane.forks());
   EXPECT_EQ(stages[static_cast<std::size_t>(with_lane.road_index())]->name(), "road");
   EXPECT_EQ(stages[static_cast<std::size_t>(with_lane.reachable_index())]->name(), "reachable");
-  LaneRunner without_lane(stages, nullptr, s.config, {s.geometry.rows, s.geometry.cols});
+  LaneRunner without_lane(stages, nullptr, {s.geometry.rows, s.geometry.cols});
   EXPECT_FALSE(without_lane.forks());
 }
 
@@ -127,7 +127,7 @@ void expect_same_as_serial(Scene& s, int frame_cols, bool expect_drivable = true
   StageList serial_stages = make_perception_stages(s.config, s.geometry);
   StageList lane_stages = make_perception_stages(s.config, s.geometry);
   Lane lane;
-  LaneRunner runner(lane_stages, &lane, s.config, {s.geometry.rows, s.geometry.cols});
+  LaneRunner runner(lane_stages, &lane, {s.geometry.rows, s.geometry.cols});
   ASSERT_TRUE(runner.forks());
   auto serial_frame = std::make_unique<test::SceneFrame>();
   auto lane_frame = std::make_unique<test::SceneFrame>();

@@ -50,14 +50,19 @@ Stage& stage_named(StageList& stages, std::string_view name) {
   std::abort();  // a stage this benchmark names is not in the chain
 }
 
-void run_stage(benchmark::State& state, std::string_view name) {
-  Setup& s = vehicle_setup();
-  Stage& stage = stage_named(s.stages, name);
+// One stage on a frame whose every buffer holds that stage's input (the chain ran on it once).
+void run_stage_on(benchmark::State& state, StageList& stages, Frame& frame, std::string_view name) {
+  Stage& stage = stage_named(stages, name);
   for (auto _ : state) {
-    stage.process(s.scene->frame);
+    stage.process(frame);
     benchmark::ClobberMemory();
   }
   state.SetLabel(std::string(stage.name()));
+}
+
+void run_stage(benchmark::State& state, std::string_view name) {
+  Setup& s = vehicle_setup();
+  run_stage_on(state, s.stages, s.scene->frame, name);
 }
 
 void BM_Mount(benchmark::State& st) { run_stage(st, "mount"); }
@@ -154,12 +159,7 @@ SimSetup& sim_setup() {
 
 void run_sim_stage(benchmark::State& state, std::string_view name) {
   SimSetup& s = sim_setup();
-  Stage& stage = stage_named(s.stages, name);
-  for (auto _ : state) {
-    stage.process(*s.frame);
-    benchmark::ClobberMemory();
-  }
-  state.SetLabel(std::string(stage.name()));
+  run_stage_on(state, s.stages, *s.frame, name);
 }
 
 void BM_SimMount(benchmark::State& st) { run_sim_stage(st, "mount"); }
