@@ -372,9 +372,9 @@ int keep_large_components(std::span<const uint8_t> candidate, const PointsView& 
 
 namespace {
 
-// E12: q goes on from p at a drivable grade with no step or obstacle cell on the line between them.
-constexpr std::size_t kNoStop = ~std::size_t{0};
+constexpr std::size_t kNoStop = ~std::size_t{0};  // road_area: no return ended the walk
 
+// E12: q goes on from p at a drivable grade with no step or obstacle cell on the line between them.
 bool continues_grade(const RoadGradeWalk& w, float px, float py, float pz, float qx, float qy, float qz) noexcept {
   if (std::abs(qy) > w.corridor_half_width_m) return false;
   const float d = std::hypot(qx - px, qy - py);
@@ -418,8 +418,8 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
         const auto b = static_cast<std::size_t>(azimuth_bin(points.y[i], points.x[i], lut.bins));
         blind[b] = std::min(blind[b], std::hypot(points.x[i], points.y[i]));
       }
-      // E14: an obstacle return (a parked car, a pole) pauses the walk; the road seen past it, at a height a
-      // drivable grade reaches from the last road point, resumes it.
+      // E14: an obstacle return (a parked car, a pole) pauses the walk; road or ground seen past it, within
+      // kOccludedGapM of the last road point and kMaxLinkStepM of its height, resumes it.
       const bool obstacle_return = !point_label.empty() && point_label[i] == static_cast<uint8_t>(PointLabel::kObstacle);
       if (!road[i] && obstacle_return && reach2 > 0.0f) {
         if (points.z[i] < last_z - kMaxLinkStepM) {  // a ditch's wall: a gap the road does not cross
