@@ -362,14 +362,14 @@ void ReachableStage::process(Frame& frame) noexcept {
   // Obstacles for reachability: obstacle cells and steps (kerbs).
   const uint8_t* obstacle = b.obstacle_cell.data();
   const uint8_t* step = b.step_cell.data();
-  for (std::size_t c = 0; c < cells; ++c) mask[c] = (obstacle[c] | step[c]) ? 1 : 0;
-  downsample_any(b.reach_mask, grid_, obstacle_, half_);
+  uint8_t* blocked = blocked_.data();  // kept at full resolution for E16
+  for (std::size_t c = 0; c < cells; ++c) blocked[c] = (obstacle[c] | step[c]) ? 1 : 0;
+  downsample_any(blocked_, grid_, obstacle_, half_);
   close_obstacles(obstacle_, half_, std::span<const std::pair<int, int>>(offsets_.data(), offset_count_), visited_,
                   queue_, closed_);
   // Step 3: forward flood fill, then back to full resolution.
   forward_flood_fill(mask_, closed_, half_, queue_, reach_);
   upsample(reach_, half_, b.reachable, grid_);
-  std::copy(b.reach_mask.begin(), b.reach_mask.end(), blocked_.begin());  // obstacle or step, full resolution
   upsample(mask_, half_, b.reach_mask, grid_);
   grow_reachable_edges(b.reachable, b.reach_mask, blocked_, closed_, obstacle_, grid_, half_, kEdgePasses, edge_scratch_);
 }
