@@ -4,31 +4,13 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "pipeline/stages/reachable_box.h"
+
 namespace drivable::pipeline {
 namespace {
 
 std::size_t at(int r, int c, int cols) noexcept {
   return static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
-}
-
-// Bresenham line between two cells (both inside the grid), every cell on it set.
-void draw_line(int r0, int c0, int r1, int c1, int cols, std::span<uint8_t> out) noexcept {
-  const int dr = std::abs(r1 - r0), dc = std::abs(c1 - c0);
-  const int sr = r0 < r1 ? 1 : -1, sc = c0 < c1 ? 1 : -1;
-  int err = dc - dr;
-  for (;;) {
-    out[at(r0, c0, cols)] = 1;
-    if (r0 == r1 && c0 == c1) break;
-    const int e2 = 2 * err;
-    if (e2 > -dr) {
-      err -= dr;
-      c0 += sc;
-    }
-    if (e2 < dc) {
-      err += dc;
-      r0 += sr;
-    }
-  }
 }
 
 // Separable binary 3 x 3 max (dilate = true) or min over `in` into `out`, through `tmp`.
@@ -55,6 +37,25 @@ void morph3(std::span<const uint8_t> in, int rows, int cols, bool dilate, std::s
 }
 
 }  // namespace
+
+void draw_line(int r0, int c0, int r1, int c1, int cols, std::span<uint8_t> out) noexcept {
+  const int dr = std::abs(r1 - r0), dc = std::abs(c1 - c0);
+  const int sr = r0 < r1 ? 1 : -1, sc = c0 < c1 ? 1 : -1;
+  int err = dc - dr;
+  for (;;) {
+    out[at(r0, c0, cols)] = 1;
+    if (r0 == r1 && c0 == c1) break;
+    const int e2 = 2 * err;
+    if (e2 > -dr) {
+      err -= dr;
+      c0 += sc;
+    }
+    if (e2 < dc) {
+      err += dc;
+      r0 += sr;
+    }
+  }
+}
 
 void downsample_any(std::span<const uint8_t> full, const GridShape& full_grid, std::span<uint8_t> half,
                     const GridShape& half_grid) noexcept {
@@ -193,63 +194,12 @@ int forward_flood_fill(std::span<const uint8_t> mask, std::span<const uint8_t> c
   return static_cast<int>(tail);
 }
 
-namespace {
-
-// One row of one growth pass (grow_reachable_edges); __restrict so that the loop vectorises.
-void grow_row(const uint8_t* __restrict here, const uint8_t* __restrict up, const uint8_t* __restrict down,
-              const uint8_t* __restrict in_mask, const uint8_t* __restrict block, const uint8_t* __restrict open,
-              uint8_t* __restrict out, std::size_t cols) noexcept {
-  const auto grow = [&](std::size_t c, uint8_t side) noexcept {
-    const auto next = static_cast<uint8_t>(up[c] | down[c] | side);
-    const auto free = static_cast<uint8_t>((in_mask[c] != 0) & (block[c] == 0) & open[c] & (here[c] == 0));
-    out[c] = static_cast<uint8_t>(out[c] | ((next != 0) & free));
-  };
-  if (cols == 1) {
-    grow(0, 0);
-    return;
-  }
-  grow(0, here[1]);
-  // Every input is 0 or 1 here (upsampled masks, this function's own marks): plain byte logic.
-  for (std::size_t c = 1; c + 1 < cols; ++c) {
-    const auto next = static_cast<uint8_t>(up[c] | down[c] | here[c - 1] | here[c + 1]);
-    const auto free = static_cast<uint8_t>(in_mask[c] & (block[c] ^ 1u) & open[c] & (here[c] ^ 1u));
-    out[c] = static_cast<uint8_t>(out[c] | (next & free));
-  }
-  grow(cols - 1, here[cols - 2]);
-}
-
-}  // namespace
-
 void grow_reachable_edges(std::span<uint8_t> reachable, std::span<const uint8_t> mask, std::span<const uint8_t> blocked,
                           std::span<const uint8_t> closed_half, std::span<const uint8_t> obstacle_half,
                           const GridShape& full_grid, const GridShape& half_grid, int passes,
                           std::span<uint8_t> scratch) noexcept {
-  const int rows = full_grid.rows, cols = full_grid.cols;
-  if (rows <= 0 || cols <= 0) return;
-  const auto ucols = static_cast<std::size_t>(cols), hcols = static_cast<std::size_t>(half_grid.cols);
-  const std::size_t cells = static_cast<std::size_t>(rows) * ucols;
-  uint8_t* before = scratch.data();
-  uint8_t* zero_row = before + cells;     // the row beyond the grid's edge
-  uint8_t* open_row = zero_row + ucols;   // 1 where the full cell's half cell is not a closing line
-  std::fill_n(zero_row, ucols, uint8_t{0});
-  // Raw pointers and 0/1 bytes: the inner loop is branch-free and vectorises (16 cells per SSE2 step).
-  for (int pass = 0; pass < passes; ++pass) {
-    std::copy(reachable.begin(), reachable.end(), before);
-    for (int r = 0; r < rows; ++r) {
-      const std::size_t row = static_cast<std::size_t>(r) * ucols;
-      if (r % 2 == 0) {
-        const uint8_t* closed = closed_half.data() + static_cast<std::size_t>(r / 2) * hcols;
-        const uint8_t* obstacle = obstacle_half.data() + static_cast<std::size_t>(r / 2) * hcols;
-        for (std::size_t h = 0; 2 * h < ucols; ++h) {
-          const auto open = static_cast<uint8_t>(1u ^ ((closed[h] != 0) & (obstacle[h] == 0)));
-          open_row[2 * h] = open;
-          if (2 * h + 1 < ucols) open_row[2 * h + 1] = open;
-        }
-      }
-      grow_row(before + row, r > 0 ? before + row - ucols : zero_row, r + 1 < rows ? before + row + ucols : zero_row,
-               mask.data() + row, blocked.data() + row, open_row, reachable.data() + row, ucols);
-    }
-  }
+  grow_reachable_edges_box(reachable, mask, blocked, closed_half, obstacle_half, full_grid, half_grid,
+                           CellBox::whole(full_grid), passes, scratch);
 }
 
 }  // namespace drivable::pipeline
