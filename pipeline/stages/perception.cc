@@ -9,6 +9,7 @@
 #include "pipeline/stages/elevation_map.h"
 #include "pipeline/stages/grid_output.h"
 #include "pipeline/stages/reachable_area.h"
+#include "pipeline/stages/reachable_box.h"
 #include "pipeline/stages/step_filter.h"
 
 namespace drivable::pipeline {
@@ -301,17 +302,8 @@ void RoadStage::process(Frame& frame) noexcept {
   // Ground points on a step (kerb) cell are not road and block their neighbours like obstacle points (Eq. 8); points
   // outside the map (labelled from their column by the ground stage) take no part.
   const std::size_t pixels = pixels_of(frame);
-  for (std::size_t i = 0; i < pixels; ++i) {
-    const int32_t cell = b.pixel_cell[i];
-    if (cell < 0) {
-      road_labels_[i] = static_cast<uint8_t>(PointLabel::kNone);
-      continue;
-    }
-    road_labels_[i] = (b.step_cell[static_cast<std::size_t>(cell)] &&
-                       b.point_label[i] == static_cast<uint8_t>(PointLabel::kGround))
-                          ? static_cast<uint8_t>(PointLabel::kObstacle)
-                          : b.point_label[i];
-  }
+  road_input_labels(head(std::as_const(b.pixel_cell), pixels), head(std::as_const(b.point_label), pixels), b.step_cell,
+                    head(road_labels_, pixels));
   road_candidates(range_map_points(frame), road_labels_, rows, cols, s_dth_, stride_, smoothness_, index_, gaps_, candidate_);
   const float lowest = row_elevation_deg_.empty() ? 0.0f : *std::min_element(row_elevation_deg_.begin(), row_elevation_deg_.end());
   const float blind = blind_radius(lowest, height, blind_margin_m_, max_distance_m_);
@@ -322,7 +314,7 @@ void RoadStage::process(Frame& frame) noexcept {
                         head(b.road_pixel, pixels_of(frame)));
   const RoadGradeWalk grade_walk{grid_, b.step_cell, b.obstacle_cell, kRoadMaxGrade, 2.5f};
   road_area(points, head(std::as_const(b.road_pixel), pixels_of(frame)), rows, cols, lut_, blind, boundary_,
-            b.road_area, road_labels_, &grade_walk);
+            b.road_area, road_labels_, &grade_walk, &grid_);
 }
 
 // ------------------------------------------------------------------------------------------------------------ reachable
@@ -330,9 +322,10 @@ void RoadStage::process(Frame& frame) noexcept {
 ReachableStage::ReachableStage(const config::Config& config)
     : grid_(GridShape::from(config.grid)), half_(grid_.half()) {
   lut_.build(half_, kAzimuthBins);
-  boundary_.assign(static_cast<std::size_t>(kAzimuthBins), 0.0f);
+  line_table_.assign(line_mask_table_size(kAzimuthBins), 0.0f);
   const std::size_t n = half_.cells();
-  for (auto* v : {&ground_, &obstacle_, &mask_, &closed_, &reach_, &visited_, &scratch_}) v->assign(n, 0);
+  for (auto* v : {&ground_, &obstacle_, &mask_, &closed_, &reach_, &visited_}) v->assign(n, 0);
+  scratch_.assign(close_mask_box_scratch(half_), 0);
   queue_.assign(n, 0);
   blocked_.assign(grid_.cells(), 0);
   edge_scratch_.assign(grow_edges_scratch(grid_), 0);
@@ -348,30 +341,32 @@ void ReachableStage::reconfigure(const config::PerceptionConfig& p) noexcept {
 
 void ReachableStage::process(Frame& frame) noexcept {
   auto& b = frame.perception;
-  // Step 1: mask from the ground cells.
-  // Raw pointers: through the vectors, every byte store could alias the vectors' own pointers and the loops would
-  // not vectorise.
-  const std::size_t cells = grid_.cells();
-  uint8_t* mask = b.reach_mask.data();
-  const uint8_t* state = b.cell_state.data();
-  for (std::size_t c = 0; c < cells; ++c) mask[c] = state[c] == static_cast<uint8_t>(CellState::kGround) ? 1 : 0;
-  downsample_any(b.reach_mask, grid_, ground_, half_);
-  line_mask(ground_, lut_, boundary_, mask_);
-  close_mask(mask_, half_.rows, half_.cols, scratch_);
+  // Every set cell of the inputs lies in the boxes the elevation and ground stages leave (cell states and obstacle
+  // cells in cell_box = count_box, steps in ground_box; a street between walls is a few percent of the grid). The
+  // passes run on the half cells of that box and the vehicle cell, grown so that the line mask and its closing fit
+  // (reachable_box.h); the stage's own buffers are stale outside it and never read there.
+  const CellBox whole = CellBox::whole(grid_);
+  const CellBox cells = box_union(b.cell_box_known ? b.cell_box : whole, b.count_box_known ? b.count_box : whole);
+  const CellBox data = box_union(cells, b.ground_box_known ? b.ground_box : whole);
+  const CellBox vehicle{half_.vehicle_row, half_.vehicle_row + 1, half_.vehicle_col, half_.vehicle_col + 1};
+  const CellBox box = box_union(half_box(data, half_), vehicle).grown(line_mask_margin(half_, lut_) + 1, half_);
+  const CellBox full = full_box(box, grid_);
+  // Step 1: mask from the ground cells (in reach_mask until the upsampled mask replaces it). Obstacles for
+  // reachability (step 2): obstacle cells and steps (kerbs), kept at full resolution for E16.
+  reach_inputs_box(b.cell_state, b.obstacle_cell, b.step_cell, grid_, full, b.reach_mask, blocked_);
+  downsample_any_box(b.reach_mask, grid_, ground_, half_, box);
+  line_mask_box(ground_, lut_, half_, box, line_table_, mask_);
+  close_mask_box(mask_, half_, box, scratch_);
   // Step 2: obstacles clustered and closed.
-  // Obstacles for reachability: obstacle cells and steps (kerbs).
-  const uint8_t* obstacle = b.obstacle_cell.data();
-  const uint8_t* step = b.step_cell.data();
-  uint8_t* blocked = blocked_.data();  // kept at full resolution for E16
-  for (std::size_t c = 0; c < cells; ++c) blocked[c] = (obstacle[c] | step[c]) ? 1 : 0;
-  downsample_any(blocked_, grid_, obstacle_, half_);
-  close_obstacles(obstacle_, half_, std::span<const std::pair<int, int>>(offsets_.data(), offset_count_), visited_,
-                  queue_, closed_);
-  // Step 3: forward flood fill, then back to full resolution.
-  forward_flood_fill(mask_, closed_, half_, queue_, reach_);
-  upsample(reach_, half_, b.reachable, grid_);
-  upsample(mask_, half_, b.reach_mask, grid_);
-  grow_reachable_edges(b.reachable, b.reach_mask, blocked_, closed_, obstacle_, grid_, half_, kEdgePasses, edge_scratch_);
+  downsample_any_box(blocked_, grid_, obstacle_, half_, box);
+  close_obstacles_box(obstacle_, half_, box, std::span<const std::pair<int, int>>(offsets_.data(), offset_count_),
+                      visited_, queue_, closed_);
+  // Step 3: forward flood fill, then back to full resolution (the frame's grids written whole).
+  forward_flood_fill_box(mask_, closed_, half_, box, queue_, reach_);
+  upsample_box(reach_, half_, box, b.reachable, grid_);
+  upsample_box(mask_, half_, box, b.reach_mask, grid_);
+  grow_reachable_edges_box(b.reachable, b.reach_mask, blocked_, closed_, obstacle_, grid_, half_, full, kEdgePasses,
+                           edge_scratch_);
 }
 
 // --------------------------------------------------------------------------------------------------------------- fusion

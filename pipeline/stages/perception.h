@@ -135,7 +135,7 @@ class ReachableStage final : public Stage {
   PolarLut lut_;
   std::vector<std::pair<int, int>> offsets_;  // capacity for kMaxClosingCells, filled by reconfigure
   std::size_t offset_count_ = 0;
-  std::vector<float> boundary_;
+  std::vector<float> line_table_;  // line_mask_box: the bins' farthest ground cells and their range maxima
   std::vector<uint8_t> ground_, obstacle_, mask_, closed_, reach_, visited_, scratch_;
   std::vector<uint8_t> blocked_, edge_scratch_;  // full resolution, grow_reachable_edges
   std::vector<int32_t> queue_;

@@ -183,6 +183,68 @@ class AngleQueue {
   int lanes_ = 0, batch_pairs_ = 0, count_ = 0;
 };
 
+// One lane of a GapBatch side: gaps[k] is gap k of that lane.
+class GapLane {
+ public:
+  GapLane(AngleBatch::Plane& plane, std::size_t lane) noexcept : plane_(plane), lane_(lane) {}
+  float& operator[](std::size_t k) noexcept { return plane_[k][lane_]; }
+
+ private:
+  AngleBatch::Plane& plane_;
+  std::size_t lane_;
+};
+
+// Pixels of the one-pixel path (beside holes in the ground, near the ends of a beam's ground) that passed Eq. 8 and
+// the slope test, with their neighbours: s_d of Eq. 9 kAngleLanes pixels at a time (side_deviations_counted; one
+// pixel at a time, its sums are chains of dependent additions), the ones below their row's S_dth queued for the
+// angles. The neighbour lists of the next pixel are written in place (left(), left_gaps(), ...) before push().
+class DeviationQueue {
+ public:
+  explicit DeviationQueue(AngleQueue& angles) noexcept : angles_(angles) {}
+
+  int32_t* left() noexcept { return left_[lane()].data(); }
+  int32_t* right() noexcept { return right_[lane()].data(); }
+  GapLane left_gaps() noexcept { return GapLane(gaps_.left, lane()); }
+  GapLane right_gaps() noexcept { return GapLane(gaps_.right, lane()); }
+
+  // n_left / n_right neighbours (n - 1 gaps each side) of `pixel` written; s_d must stay below s_d_limit.
+  void push(std::size_t pixel, int n_left, int n_right, float s_d_limit) noexcept {
+    const std::size_t l = lane();
+    pixel_[l] = pixel;
+    left_count_[l] = n_left - 1;
+    right_count_[l] = n_right - 1;
+    pairs_[l] = std::min(n_left, n_right);
+    limit_[l] = s_d_limit;
+    if (++lanes_ == kAngleLanes) flush();
+  }
+
+  // Decides every queued pixel's s_d (the angles of those that pass are queued in `angles`).
+  void flush() noexcept {
+    if (lanes_ == 0) return;
+    for (std::size_t l = static_cast<std::size_t>(lanes_); l < static_cast<std::size_t>(kAngleLanes); ++l) {
+      left_count_[l] = right_count_[l] = 0;  // unused lanes: +inf, not read below
+    }
+    AngleSums s_d;
+    side_deviations_counted(gaps_, left_count_, right_count_, s_d);
+    for (std::size_t l = 0; l < static_cast<std::size_t>(lanes_); ++l) {
+      if (s_d[l] < limit_[l]) angles_.push(pixel_[l], left_[l].data(), right_[l].data(), pairs_[l]);
+    }
+    lanes_ = 0;
+  }
+
+ private:
+  [[nodiscard]] std::size_t lane() const noexcept { return static_cast<std::size_t>(lanes_); }
+
+  AngleQueue& angles_;
+  GapBatch gaps_{};  // zero at first: lanes' entries beyond their counts are masked, but never indeterminate
+  std::array<std::array<int32_t, kMaxSmoothnessNeighbours>, kAngleLanes> left_, right_;  // written before read
+  std::array<std::size_t, kAngleLanes> pixel_{};
+  GapCounts left_count_{}, right_count_{};
+  std::array<int, kAngleLanes> pairs_{};
+  std::array<float, kAngleLanes> limit_{};
+  int lanes_ = 0;
+};
+
 // Eq. 9 given the neighbours (nearest first) and the gaps between consecutive neighbours of each side.
 Smoothness smoothness_core(const PointsView& p, std::size_t centre, const int32_t* left, int n_left,
                            const int32_t* right, int n_right, const float* left_gaps, const float* right_gaps) noexcept {
@@ -355,6 +417,57 @@ void stride_one_gaps(const PointsView& p, std::size_t row0, std::span<const int3
 
 }  // namespace
 
+namespace {
+// The rows [row_begin, row_end) of road_candidates; their candidate bytes must be 0 on entry.
+int candidate_rows(const PointsView& points, std::span<const uint8_t> point_label, int rows, int cols,
+                   std::span<const float> s_dth, std::span<const int32_t> stride, const SmoothnessParams& params,
+                   int row_begin, int row_end, std::span<int32_t> index_scratch, std::span<float> gap_scratch,
+                   std::span<uint8_t> candidate) noexcept;
+}  // namespace
+
+void road_input_labels(std::span<const int32_t> pixel_cell, std::span<const uint8_t> point_label,
+                       std::span<const uint8_t> step_cell, std::span<uint8_t> out) noexcept {
+  const std::size_t n = std::min({out.size(), pixel_cell.size(), point_label.size()});
+  const auto none = static_cast<uint8_t>(PointLabel::kNone), ground = static_cast<uint8_t>(PointLabel::kGround);
+  const auto obstacle = static_cast<uint8_t>(PointLabel::kObstacle);
+  // Plain pointers: a byte store may alias any buffer, so through the spans every pixel would reload them.
+  const int32_t* cell = pixel_cell.data();
+  const uint8_t* label = point_label.data();
+  const uint8_t* step = step_cell.data();
+  uint8_t* to = out.data();
+  const auto one = [&](std::size_t i) noexcept {
+    if (cell[i] < 0) {
+      to[i] = none;
+    } else if (label[i] == ground && step[static_cast<std::size_t>(cell[i])]) {
+      to[i] = obstacle;
+    } else {
+      to[i] = label[i];
+    }
+  };
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  // Sixteen pixels per step: kNone where the cell is negative, the label elsewhere; then only the ground points in
+  // the map look up their cell's step flag.
+  const __m128i vground = _mm_set1_epi8(static_cast<char>(ground)), vnone = _mm_set1_epi8(static_cast<char>(none));
+  for (; i + 16 <= n; i += 16) {
+    const auto cells = [&](std::size_t q) noexcept {
+      return _mm_srai_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(cell + i + q)), 31);
+    };
+    // All-ones bytes where the cell is negative (the sign, saturated from 32 to 8 bits).
+    const __m128i outside = _mm_packs_epi16(_mm_packs_epi32(cells(0), cells(4)), _mm_packs_epi32(cells(8), cells(12)));
+    const __m128i labels = _mm_loadu_si128(reinterpret_cast<const __m128i*>(label + i));
+    const __m128i kept = _mm_or_si128(_mm_and_si128(outside, vnone), _mm_andnot_si128(outside, labels));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(to + i), kept);
+    auto lookups = static_cast<unsigned>(_mm_movemask_epi8(_mm_andnot_si128(outside, _mm_cmpeq_epi8(labels, vground))));
+    for (; lookups != 0; lookups &= lookups - 1) {
+      const std::size_t j = i + static_cast<std::size_t>(std::countr_zero(lookups));
+      if (step[static_cast<std::size_t>(cell[j])]) to[j] = obstacle;
+    }
+  }
+#endif
+  for (; i < n; ++i) one(i);
+}
+
 Smoothness beam_smoothness(const PointsView& points, int32_t centre, std::span<const int32_t> left,
                            std::span<const int32_t> right) noexcept {
   std::array<float, kMaxSmoothnessNeighbours> left_gaps{}, right_gaps{};
@@ -377,6 +490,29 @@ int road_candidates(const PointsView& points, std::span<const uint8_t> point_lab
                     std::span<int32_t> index_scratch, std::span<float> gap_scratch,
                     std::span<uint8_t> candidate) noexcept {
   std::fill(candidate.begin(), candidate.end(), uint8_t{0});
+  return candidate_rows(points, point_label, rows, cols, s_dth, stride, params, 0, rows, index_scratch, gap_scratch,
+                        candidate);
+}
+
+int road_candidates_rows(const PointsView& points, std::span<const uint8_t> point_label, int rows, int cols,
+                         std::span<const float> s_dth, std::span<const int32_t> stride, const SmoothnessParams& params,
+                         int row_begin, int row_end, std::span<int32_t> index_scratch, std::span<float> gap_scratch,
+                         std::span<uint8_t> candidate) noexcept {
+  row_begin = std::clamp(row_begin, 0, rows);
+  row_end = std::clamp(row_end, row_begin, rows);
+  const auto ucols = static_cast<std::size_t>(std::max(cols, 0));
+  std::fill(candidate.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(row_begin) * ucols),
+            candidate.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(row_end) * ucols), uint8_t{0});
+  return candidate_rows(points, point_label, rows, cols, s_dth, stride, params, row_begin, row_end, index_scratch,
+                        gap_scratch, candidate);
+}
+
+namespace {
+
+int candidate_rows(const PointsView& points, std::span<const uint8_t> point_label, int rows, int cols,
+                   std::span<const float> s_dth, std::span<const int32_t> stride, const SmoothnessParams& params,
+                   int row_begin, int row_end, std::span<int32_t> index_scratch, std::span<float> gap_scratch,
+                   std::span<uint8_t> candidate) noexcept {
   const int window = std::clamp(params.neighbours, 1, kMaxSmoothnessNeighbours);
   const float max_slope = std::tan(params.max_slope_deg * kDegToRad);
   const auto ucols = static_cast<std::size_t>(cols);
@@ -388,7 +524,8 @@ int road_candidates(const PointsView& points, std::span<const uint8_t> point_lab
   const std::span<float> gap_next = gap_scratch.first(ucols);
   const std::span<float> gap_prev = gap_scratch.subspan(ucols, ucols);
   AngleQueue angles(points, params.angle_threshold_rad, candidate);
-  for (int r = 0; r < rows; ++r) {
+  DeviationQueue deviations(angles);
+  for (int r = row_begin; r < row_end; ++r) {
     const std::size_t row0 = static_cast<std::size_t>(r) * ucols;
     const int m = ground_columns(point_label.subspan(row0, ucols), column);
     if (m < 2) continue;
@@ -478,6 +615,27 @@ int road_candidates(const PointsView& points, std::span<const uint8_t> point_lab
       return !((is_ground(up) && too_steep(points, i, i + ucols, max_slope, params.slope_tolerance_m)) ||
                (is_ground(down) && too_steep(points, i, i - ucols, max_slope, params.slope_tolerance_m)));
     };
+    // The same tests for the pixels of the one-pixel path below: columns 1 .. cols - 2 in blocks of kAngleLanes
+    // from column 1 (their left / right neighbours need no wrap) take run_ground_tests once per block (the pixels
+    // beside a hole come in runs of columns); the columns at the row's ends one at a time.
+    int tested_block = -1;
+    unsigned tested_bits = 0;
+    const auto ground_tests = [&](int c) noexcept {
+      if (c < 1) return passes_ground_tests(c);
+      const int block = (c - 1) / kAngleLanes, c0 = 1 + block * kAngleLanes;
+      if (c0 + kAngleLanes > cols - 1) return passes_ground_tests(c);
+      if (block != tested_block) {
+        tested_block = block;
+        tested_bits = run_ground_tests(points, point_label, row0 + static_cast<std::size_t>(c0), ucols, r + 1 < rows,
+                                       r > 0, max_slope, params.slope_tolerance_m);
+      }
+      return ((tested_bits >> (c - c0)) & 1u) != 0;
+    };
+    // Ground point k (span_cols <= k < m - span_cols) has all its neighbours at k -+ step * (n + 1): the
+    // columns from span_cols before it to span_cols after it are all ground.
+    const auto whole_window = [&](int k) noexcept {
+      return column[static_cast<std::size_t>(k + span_cols)] - column[static_cast<std::size_t>(k - span_cols)] == 2 * span_cols;
+    };
     const float s_d_limit = s_dth[static_cast<std::size_t>(r)];
     for (int k = 0; k < m;) {
       // Eight ground points in a run of ground columns that reaches span_cols beyond them on both sides (no wrap):
@@ -494,15 +652,35 @@ int road_candidates(const PointsView& points, std::span<const uint8_t> point_lab
         k += kAngleLanes;
         continue;
       }
+      // The last pixels of such a run (fewer than eight whose window is whole, or the block above would have taken
+      // them): the eight ending at the run's last such pixel, where the ones before k, decided already, are masked.
+      if (window >= 3 && k >= span_cols && k + span_cols < m && whole_window(k)) {
+        int end = k + 1;  // one past the last pixel of the run whose window is whole (at most k + 7)
+        while (end + span_cols < m && whole_window(end)) ++end;
+        const int k0 = end - kAngleLanes;
+        if (k0 >= span_cols && column[static_cast<std::size_t>(end - 1 + span_cols)] -
+                                       column[static_cast<std::size_t>(k0 - span_cols)] ==
+                                   kAngleLanes - 1 + 2 * span_cols) {
+          const std::size_t i0 = row0 + static_cast<std::size_t>(column[static_cast<std::size_t>(k0)]);
+          const unsigned fresh = (0xffu << (k - k0)) & 0xffu;
+          regular_run(i0, k0, step, window, s_d_limit,
+                      fresh & run_ground_tests(points, point_label, i0, ucols, r + 1 < rows, r > 0, max_slope,
+                                               params.slope_tolerance_m),
+                      gap_prev, gap_next, angles);
+          k = end;
+          continue;
+        }
+      }
       const int c = column[static_cast<std::size_t>(k)];
       const std::size_t i = row0 + static_cast<std::size_t>(c);
-      if (!passes_ground_tests(c)) {
+      if (!ground_tests(c)) {
         ++k;
         continue;
       }
-      // Not value-initialised: only the first n_left / n_right entries are written and read (this runs per pixel).
-      std::array<int32_t, kMaxSmoothnessNeighbours> left, right;
-      std::array<float, kMaxSmoothnessNeighbours> left_gaps, right_gaps;
+      // Written in place into the next lane of the s_d queue (only the first n_left / n_right entries are read).
+      int32_t* const left = deviations.left();
+      int32_t* const right = deviations.right();
+      GapLane left_gaps = deviations.left_gaps(), right_gaps = deviations.right_gaps();
       int n_left = 0, n_right = 0;
       if (step == 1) {
         // Stride 1: the next / previous ground point is the neighbour in `column` (circular), so the chains are
@@ -562,15 +740,15 @@ int road_candidates(const PointsView& points, std::span<const uint8_t> point_lab
           ++n_right;
         }
       }
-      // s_d first: it is cheap, and a pixel that fails it needs no angles.
-      const float s_d = side_deviation(left_gaps.data(), n_left, right_gaps.data(), n_right);
-      const int pairs = std::min(n_left, n_right);
-      // pairs == 0: s_a = +inf
-      if (s_d < s_d_limit && pairs > 0) angles.push(i, left.data(), right.data(), pairs);
+      // s_d first (eight pixels at a time): a pixel that fails it needs no angles. Without a pair, s_a = +inf.
+      if (n_left > 0 && n_right > 0) deviations.push(i, n_left, n_right, s_d_limit);
       ++k;
     }
   }
+  deviations.flush();
   return angles.flush();
 }
+
+}  // namespace
 
 }  // namespace drivable::pipeline

@@ -46,11 +46,27 @@ Smoothness beam_smoothness(const PointsView& points, int32_t centre, std::span<c
 // ground points met stepping stride[r] columns or more at a time, within neighbours x stride[r] columns (stride 1:
 // the nearest ground points, as in the paper); s_dth should then be stride[r] times the one-column threshold.
 // `index_scratch` holds 3 * cols entries, `gap_scratch` 2 * cols. Returns the number of candidates.
+// The labels road_candidates takes, per pixel: PointLabel::kNone outside the map (pixel_cell < 0: those points
+// take no part), kObstacle for a ground point on a step (kerb) cell (it is not road and blocks its neighbours as an
+// obstacle point does, Eq. 8), else point_label. All spans but step_cell (one entry per cell) have one entry per pixel.
+void road_input_labels(std::span<const int32_t> pixel_cell, std::span<const uint8_t> point_label,
+                       std::span<const uint8_t> step_cell, std::span<uint8_t> out) noexcept;
+
 inline constexpr int kMaxSmoothnessNeighbours = 32;  // upper bound of SmoothnessParams::neighbours
 inline constexpr float kEq8ReachM = 0.3f;           // metres
 int road_candidates(const PointsView& points, std::span<const uint8_t> point_label, int rows, int cols,
                     std::span<const float> s_dth, std::span<const int32_t> stride, const SmoothnessParams& params,
                     std::span<int32_t> index_scratch, std::span<float> gap_scratch,
                     std::span<uint8_t> candidate) noexcept;
+
+// road_candidates for the rows [row_begin, row_end) only (clamped to [0, rows)): their candidate bytes are cleared
+// and decided, the other rows' are not touched. A row reads only the labels of itself and the rows beside it and
+// writes only its own bytes, so ranges that split [0, rows) give road_candidates' candidates bit for bit (the
+// returned counts add up) and may run at the same time on two threads, each with its own scratch (of the sizes
+// road_candidates takes).
+int road_candidates_rows(const PointsView& points, std::span<const uint8_t> point_label, int rows, int cols,
+                         std::span<const float> s_dth, std::span<const int32_t> stride, const SmoothnessParams& params,
+                         int row_begin, int row_end, std::span<int32_t> index_scratch, std::span<float> gap_scratch,
+                         std::span<uint8_t> candidate) noexcept;
 
 }  // namespace drivable::pipeline

@@ -11,6 +11,8 @@
 #include <emmintrin.h>
 #endif
 
+#include "pipeline/stages/road_area_fill.h"
+
 namespace drivable::pipeline {
 namespace {
 
@@ -125,6 +127,8 @@ unsigned close16(const float* a, const float* b, __m128 step) noexcept {
 void link_bits16(std::span<const uint8_t> cand, std::span<const float> z, __m128 step, std::size_t i, bool has_below,
                  std::size_t ucols, int bit, LinkBits& b) noexcept {
   const unsigned c = nonzero16(cand.data() + i);
+  // Without a candidate every bit is 0 but hb, which only counts with v (link_components), so it may stay 0 too.
+  if (c == 0) return;
   const unsigned h = c & nonzero16(cand.data() + i - 1) & close16(z.data() + i, z.data() + i - 1, step);
   b.candidate |= uint64_t{c} << bit;
   b.h |= uint64_t{h} << bit;
@@ -147,6 +151,14 @@ LinkBits link_bits(std::span<const uint8_t> cand, std::span<const float> z, floa
   const std::size_t row0 = static_cast<std::size_t>(r) * ucols;
   int j = 0;
 #if defined(__SSE2__)
+  if (count == 64) {
+    // A block without candidates has no bits but hb, which only counts with v (link_components): all 0 (about half
+    // the blocks of a scan, the beams above the horizon and the columns beyond the road).
+    const uint8_t* block = cand.data() + row0 + static_cast<std::size_t>(c0);
+    const auto load = [&](int q) noexcept { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(block + q)); };
+    const __m128i any = _mm_or_si128(_mm_or_si128(load(0), load(16)), _mm_or_si128(load(32), load(48)));
+    if (_mm_movemask_epi8(_mm_cmpeq_epi8(any, _mm_setzero_si128())) == 0xffff) return b;
+  }
   const __m128 vstep = _mm_set1_ps(step);
   for (; j + 16 <= count; j += 16) {
     if (c0 + j == 0) {  // the row's first pixel has no pixel before it: per pixel
@@ -309,6 +321,39 @@ void flatten_and_count(std::span<const uint8_t> candidate, const PointsView& poi
   flush();
 }
 
+// The strongest anchor flag (kAhead over kAnchored over 0) of the components with at least min_pixels pixels, from
+// their roots (candidates with parent[i] == i), in index order.
+int32_t strongest_anchor(std::span<const uint8_t> candidate, std::span<const int32_t> parent,
+                         std::span<const int32_t> size, int min_pixels) noexcept {
+  int32_t required = 0;
+  // false: kAhead found, nothing stronger exists.
+  const auto visit = [&](std::size_t i) noexcept {
+    if (static_cast<std::size_t>(parent[i]) != i) return true;
+    const int32_t s = size[i];
+    if ((s & kCount) < min_pixels) return true;
+    if (s & kAhead) {
+      required = kAhead;
+      return false;
+    }
+    if (s & kAnchored) required = kAnchored;
+    return true;
+  };
+  const std::size_t n = candidate.size();
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  // Sixteen candidates per compare: most of the map is not candidate.
+  for (; i + 16 <= n; i += 16) {
+    for (unsigned bits = nonzero16(candidate.data() + i); bits != 0; bits &= bits - 1) {
+      if (!visit(i + static_cast<std::size_t>(std::countr_zero(bits)))) return required;
+    }
+  }
+#endif
+  for (; i < n; ++i) {
+    if (candidate[i] && !visit(i)) return required;
+  }
+  return required;
+}
+
 }  // namespace
 
 int keep_large_components(std::span<const uint8_t> candidate, const PointsView& points, float max_step_m, int rows,
@@ -326,18 +371,8 @@ int keep_large_components(std::span<const uint8_t> candidate, const PointsView& 
     const AnchorBits a = anchor_bits(points, anchor, i, 1);
     size[i] = 1 | (a.near != 0 ? kAnchored : 0) | (a.ahead != 0 ? kAhead : 0);
   }
-  // The strongest anchor any large component has decides which components are kept (roots: parent[i] == i).
-  int32_t required = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!candidate[i] || static_cast<std::size_t>(parent[i]) != i) continue;
-    const int32_t s = size[i];
-    if ((s & kCount) < min_pixels) continue;
-    if (s & kAhead) {
-      required = kAhead;
-      break;
-    }
-    if (s & kAnchored) required = kAnchored;
-  }
+  // The strongest anchor any large component has decides which components are kept.
+  const int32_t required = strongest_anchor(candidate, parent, size, min_pixels);
   // A root is its component's first pixel: it is decided there, before the other pixels read the decision.
   const auto kept_root = [&](std::size_t root) noexcept {
     if (static_cast<std::size_t>(parent[root]) == root) {
@@ -394,7 +429,7 @@ bool continues_grade(const RoadGradeWalk& w, float px, float py, float pz, float
 
 void road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
                float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area,
-               std::span<const uint8_t> point_label, const RoadGradeWalk* grade) noexcept {
+               std::span<const uint8_t> point_label, const RoadGradeWalk* grade, const GridShape* lut_grid) noexcept {
   const auto bins_u = static_cast<std::size_t>(lut.bins);
   const std::span<float> boundary = scratch.first(bins_u);
   const std::span<float> blind = scratch.subspan(bins_u, bins_u);
@@ -499,6 +534,10 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
   }
   // d <= blind or d <= boundary is d <= max of the two: one table per bin, one compare per cell.
   for (std::size_t b = 0; b < bins_u; ++b) blind[b] = std::max(blind[b], boundary[b]);
+  if (lut_grid != nullptr && lut_grid->cells() == area.size()) {
+    fill_within_reach(*lut_grid, lut, blind, area);
+    return;
+  }
   const std::size_t cells = area.size();
   const float* distance = lut.distance_m.data();
   const auto* bin = lut.bin.data();

@@ -89,8 +89,11 @@ inline constexpr float kRoadEdgeMaxGapM = 2.0f;  // E15: the reach grows by at m
 inline constexpr float kOccludedGapM = 10.0f;       // E14: the road resumes at most this far past the last road point
 inline constexpr float kOccluderMinRiseM = 0.25f;  // E14: an occluder stands this far above the road (a kerb does not)
 inline constexpr int kRoadWalkSkip = 2;
+// With `lut_grid` (the grid `lut` was built for) the cells are filled by fill_within_reach (road_area_fill.h), which
+// skips the lookups of the cells outside the box the reach allows; the same area.
 void road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
                float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area,
-               std::span<const uint8_t> point_label = {}, const RoadGradeWalk* grade = nullptr) noexcept;
+               std::span<const uint8_t> point_label = {}, const RoadGradeWalk* grade = nullptr,
+               const GridShape* lut_grid = nullptr) noexcept;
 
 }  // namespace drivable::pipeline

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <numbers>
 
 #if defined(__SSE2__)
@@ -113,6 +114,71 @@ void side_deviations(const GapBatch& batch, int gaps, AngleSums& s_d) noexcept {
     s_d[lane] = side_deviation1(n, [&](int k, bool right) noexcept {
       return (right ? batch.right : batch.left)[static_cast<std::size_t>(k)][lane];
     });
+  }
+#endif
+}
+
+void side_deviations_counted(const GapBatch& batch, const GapCounts& left_gaps, const GapCounts& right_gaps,
+                             AngleSums& s_d) noexcept {
+  const auto clamp_gaps = [](int n) noexcept { return std::clamp(n, 0, kMaxSmoothnessNeighbours); };
+  GapCounts nl{}, nr{};
+  int most = 0;
+  for (std::size_t lane = 0; lane < static_cast<std::size_t>(kAngleLanes); ++lane) {
+    nl[lane] = clamp_gaps(left_gaps[lane]);
+    nr[lane] = clamp_gaps(right_gaps[lane]);
+    most = std::max({most, nl[lane], nr[lane]});
+  }
+#if defined(__SSE2__)
+  const __m128 inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+  const __m128i two = _mm_set1_epi32(2);
+  for (std::size_t half = 0; half < static_cast<std::size_t>(kAngleLanes); half += 4) {
+    const __m128i count_l = _mm_loadu_si128(reinterpret_cast<const __m128i*>(nl.data() + half));
+    const __m128i count_r = _mm_loadu_si128(reinterpret_cast<const __m128i*>(nr.data() + half));
+    const __m128 fl = _mm_cvtepi32_ps(count_l), fr = _mm_cvtepi32_ps(count_r);
+    // Gap k of a lane counts while k < its count: masked to +0, which leaves both sums exactly as they were.
+    const auto counts = [&](int k, __m128i count) noexcept {
+      return _mm_castsi128_ps(_mm_cmpgt_epi32(count, _mm_set1_epi32(k)));
+    };
+    __m128 sum_l = _mm_setzero_ps(), sum_r = _mm_setzero_ps();
+    for (int k = 0; k < most; ++k) {
+      const auto uk = static_cast<std::size_t>(k);
+      sum_l = _mm_add_ps(sum_l, _mm_and_ps(counts(k, count_l), _mm_load_ps(&batch.left[uk][half])));
+      sum_r = _mm_add_ps(sum_r, _mm_and_ps(counts(k, count_r), _mm_load_ps(&batch.right[uk][half])));
+    }
+    const __m128 mean_l = _mm_div_ps(sum_l, fl), mean_r = _mm_div_ps(sum_r, fr);
+    __m128 acc_l = _mm_setzero_ps(), acc_r = _mm_setzero_ps();
+    for (int k = 0; k < most; ++k) {
+      const auto uk = static_cast<std::size_t>(k);
+      const __m128 dl = _mm_sub_ps(_mm_load_ps(&batch.left[uk][half]), mean_l);
+      const __m128 dr = _mm_sub_ps(_mm_load_ps(&batch.right[uk][half]), mean_r);
+      acc_l = _mm_add_ps(acc_l, _mm_and_ps(counts(k, count_l), _mm_mul_ps(dl, dl)));
+      acc_r = _mm_add_ps(acc_r, _mm_and_ps(counts(k, count_r), _mm_mul_ps(dr, dr)));
+    }
+    // Fewer than two gaps: +inf (the division by a count of 0 or 1 is replaced, whatever it gave).
+    const auto variance = [&](__m128 acc, __m128 f, __m128i count) noexcept {
+      const __m128 few = _mm_castsi128_ps(_mm_cmplt_epi32(count, two));
+      return _mm_or_ps(_mm_and_ps(few, inf), _mm_andnot_ps(few, _mm_div_ps(acc, f)));
+    };
+    // std::min(l, r) as written (r < l ? r : l), also for NaN.
+    const __m128 vl = variance(acc_l, fl, count_l), vr = variance(acc_r, fr, count_r);
+    const __m128 right_less = _mm_cmplt_ps(vr, vl);
+    _mm_storeu_ps(&s_d[half], _mm_sqrt_ps(_mm_or_ps(_mm_and_ps(right_less, vr), _mm_andnot_ps(right_less, vl))));
+  }
+#else
+  for (std::size_t lane = 0; lane < static_cast<std::size_t>(kAngleLanes); ++lane) {
+    const auto variance = [&](const AngleBatch::Plane& gaps, int n) noexcept {
+      if (n < 2) return std::numeric_limits<float>::infinity();
+      float sum = 0.0f;
+      for (int k = 0; k < n; ++k) sum += gaps[static_cast<std::size_t>(k)][lane];
+      const float mean = sum / static_cast<float>(n);
+      float acc = 0.0f;
+      for (int k = 0; k < n; ++k) {
+        const float d = gaps[static_cast<std::size_t>(k)][lane] - mean;
+        acc += d * d;
+      }
+      return acc / static_cast<float>(n);
+    };
+    s_d[lane] = std::sqrt(std::min(variance(batch.left, nl[lane]), variance(batch.right, nr[lane])));
   }
 #endif
 }

@@ -30,6 +30,14 @@ struct GapBatch {
 // variance, each computed as in the one-pixel path (sum in order, mean, sum of squared deviations in order).
 void side_deviations(const GapBatch& batch, int gaps, AngleSums& s_d) noexcept;
 
+// Per lane: s_d of Eq. 9 with left_gaps[lane] gaps on the left and right_gaps[lane] on the right (each clamped to
+// kMaxSmoothnessNeighbours): the smaller population variance of the two sides, a side with fewer than two gaps
+// counting as +inf, then the square root; per lane the operations of the one-pixel path (gap_variance and
+// side_deviation in road_candidates.cc). Entries at or beyond a lane's count do not count (they may hold anything).
+using GapCounts = std::array<int, kAngleLanes>;
+void side_deviations_counted(const GapBatch& batch, const GapCounts& left_gaps, const GapCounts& right_gaps,
+                             AngleSums& s_d) noexcept;
+
 // Per lane: sum over n < pairs (clamped to [0, kMaxSmoothnessNeighbours]) of acos(a_n . b_n / (|a_n| |b_n|)), the
 // cosine of a zero vector taken as 1; acos is the Abramowitz & Stegun 4.4.45 approximation (error < 1e-4 rad).
 // Picks the AVX2 kernel when the processor has it, else SSE2 (x86-64 baseline), else portable scalar code.

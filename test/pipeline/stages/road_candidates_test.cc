@@ -140,5 +140,40 @@ TEST(RoadCandidatesFastPaths, SameAsThePerPixelContractWithStridesAndOtherWindow
   expect_same_as_reference(im, s_dth, stride, params);
 }
 
+TEST(RoadCandidatesRows, TwoRangesOfRowsGiveTheWholeMapsCandidates) {
+  const Image im = make_image(7, 200, 3, {1, 2, 5});
+  const std::vector<float> s_dth{0.006f, 0.012f, 0.006f, 0.010f, 0.006f, 0.012f, 0.006f};
+  const std::vector<int32_t> stride{1, 2, 1, 3, 1, 2, 1};
+  const SmoothnessParams params;
+  std::vector<int32_t> index(3 * static_cast<std::size_t>(im.cols));
+  std::vector<float> gaps(2 * static_cast<std::size_t>(im.cols));
+  std::vector<uint8_t> whole(im.label.size(), 7);
+  const int total = road_candidates(im.view(), im.label, im.rows, im.cols, s_dth, stride, params, index, gaps, whole);
+  ASSERT_GT(total, 0);
+  for (int split = 0; split <= im.rows; ++split) {
+    std::vector<uint8_t> parts(im.label.size(), 7);
+    // The second range first, with its own scratch: the order and the scratch do not matter.
+    std::vector<int32_t> index2(index.size());
+    std::vector<float> gaps2(gaps.size());
+    const int upper = road_candidates_rows(im.view(), im.label, im.rows, im.cols, s_dth, stride, params, split,
+                                           im.rows, index2, gaps2, parts);
+    const int lower =
+        road_candidates_rows(im.view(), im.label, im.rows, im.cols, s_dth, stride, params, 0, split, index, gaps, parts);
+    EXPECT_EQ(parts, whole) << "split at row " << split;
+    EXPECT_EQ(lower + upper, total) << "split at row " << split;
+  }
+  // A range leaves the other rows' bytes alone.
+  std::vector<uint8_t> one(im.label.size(), 7);
+  road_candidates_rows(im.view(), im.label, im.rows, im.cols, s_dth, stride, params, 2, 3, index, gaps, one);
+  const auto cols = static_cast<std::size_t>(im.cols);
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    if (i / cols == 2) {
+      EXPECT_EQ(one[i], whole[i]) << i;
+    } else {
+      EXPECT_EQ(one[i], 7) << i;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace drivable::pipeline
