@@ -51,6 +51,7 @@ void PerceptionBuffers::allocate(const config::Config& config, int image_rows_, 
   pixel_cell.assign(pixels, -1);
   point_label.assign(pixels, 0);
   road_pixel.assign(pixels, 0);
+  vegetation_point.assign(pixels, 0);
 
   cell_min_z.assign(cells, kInf);
   cell_max_z.assign(cells, -kInf);
@@ -62,6 +63,7 @@ void PerceptionBuffers::allocate(const config::Config& config, int image_rows_, 
   cell_obstacle_points.assign(cells, 0);
   obstacle_cell.assign(cells, 0);
   step_cell.assign(cells, 0);
+  vegetation_cell.assign(cells, 0);
   road_area.assign(cells, 0);
   reach_mask.assign(cells, 0);
   reachable.assign(cells, 0);

@@ -182,7 +182,7 @@ void ElevationStage::process(Frame& frame) noexcept {
 // --------------------------------------------------------------------------------------------------------------- ground
 
 GroundStage::GroundStage(const config::Config& config, const drivers::ImageGeometry& geometry)
-    : grid_(GridShape::from(config.grid)) {
+    : grid_(GridShape::from(config.grid)), vegetation_scratch_(geometry.cols, grid_.cells()) {
   reconfigure(config.perception);
   columns_.assign(static_cast<std::size_t>(std::max(geometry.cols, 0)), ColumnGround{});
   low_count_.assign(grid_.cells(), 0);
@@ -237,6 +237,10 @@ void GroundStage::process(Frame& frame) noexcept {
   // Steps that are only the seam of two fills do not block (E11, E18): done here, with the steps, so that road and
   // reachable (side by side on two lanes, docs/runtime.md) only read step_cell.
   drop_radial_fill_steps(b.ground_g, b.cell_points, grid_, g_b_box_, params_, b.step_cell);
+  // E20: short vegetation is driven over; it does not step. Its cells lie among those with returns.
+  fill_box_except(std::span<uint8_t>(b.vegetation_cell), grid_, old_counts, CellBox{}, uint8_t{0});
+  mark_vegetation(points, pixel_cell, b.image_rows, b.image_cols, grid_, static_cast<float>(b.sensor_height_m), b.cell_points, vegetation_, vegetation_scratch_,
+                  head(b.vegetation_point, pixels_of(frame)), b.vegetation_cell);
   b.ground_box = g_b_box_;
   b.ground_box_known = true;
   fill_box_except(std::span<uint8_t>(b.obstacle_cell), grid_, old_counts, cells, uint8_t{0});
@@ -250,6 +254,8 @@ void GroundStage::process(Frame& frame) noexcept {
                           std::span<uint8_t>(b.obstacle_cell).subspan(at, width));
     }
   }
+  drop_vegetation_edges(b.ground_g, b.cell_max_z, b.vegetation_cell, vegetation_scratch_.cells(), grid_,
+                        vegetation_.verge_rise_m, b.step_cell, b.obstacle_cell);
   b.count_box = cells;
   b.count_box_known = true;
 }
@@ -320,7 +326,8 @@ void RoadStage::process(Frame& frame) noexcept {
   anchor.radius_m = blind_radius(lowest + tilt, height, blind_margin_m_, max_distance_m_) + kAnchorReachM;
   keep_large_components(candidate_, points, kMaxLinkStepM, rows, cols, min_component_, anchor, parent_, size_,
                         head(b.road_pixel, pixels_of(frame)));
-  const RoadGradeWalk grade_walk{grid_, b.step_cell, b.obstacle_cell, kRoadMaxGrade, 2.5f};
+  const RoadGradeWalk grade_walk{grid_, b.step_cell, b.obstacle_cell, kRoadMaxGrade, 2.5f,
+                                 head(std::as_const(b.vegetation_point), pixels_of(frame))};
   road_area(points, head(std::as_const(b.road_pixel), pixels_of(frame)), rows, cols, lut_, blind, boundary_,
             b.road_area, road_labels_, &grade_walk);
 }

@@ -21,6 +21,7 @@
 #include "pipeline/stages/polar.h"
 #include "pipeline/stages/road_labelling.h"
 #include "pipeline/stages/stage.h"
+#include "pipeline/stages/vegetation.h"
 
 namespace drivable::pipeline {
 
@@ -90,6 +91,8 @@ class GroundStage final : public Stage {
   std::vector<FloorEntry> floor_cache_;  // label_and_refine_points, one per cell
   uint32_t scan_ = 0;
   std::vector<ColumnGround> columns_;  // label_beyond_map scratch, one per image column
+  VegetationParams vegetation_;
+  VegetationScratch vegetation_scratch_;
 };
 
 // Road labelling (Eqs. 8-9, components) and the road area M2 with the blind circle.

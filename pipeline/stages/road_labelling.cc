@@ -375,8 +375,10 @@ namespace {
 constexpr std::size_t kNoStop = ~std::size_t{0};  // road_area: no return ended the walk
 
 // E12: q goes on from p at a drivable grade with no step or obstacle cell on the line between them.
-bool continues_grade(const RoadGradeWalk& w, float px, float py, float pz, float qx, float qy, float qz) noexcept {
-  if (std::abs(qy) > w.corridor_half_width_m) return false;
+// E20: off_road (past short vegetation), anywhere, not only in the corridor.
+bool continues_grade(const RoadGradeWalk& w, float px, float py, float pz, float qx, float qy, float qz,
+                     bool off_road) noexcept {
+  if (!off_road && std::abs(qy) > w.corridor_half_width_m) return false;
   const float d = std::hypot(qx - px, qy - py);
   if (std::abs(qz - pz) > std::max(kMaxLinkStepM, w.max_grade * d)) return false;
   const int n = static_cast<int>(std::ceil(d / (0.5f * w.grid.cell_m)));
@@ -388,6 +390,32 @@ bool continues_grade(const RoadGradeWalk& w, float px, float py, float pz, float
     if (w.step_cell[ci] || w.obstacle_cell[ci]) return false;
   }
   return true;
+}
+
+// E20: the row of the first short-vegetation return of column c after row r within kVegetationEdgeM (horizontal) of
+// (x, y), with no tall vegetation before it; -1 if there is none.
+int short_vegetation_ahead(const PointsView& points, std::span<const uint8_t> vegetation, int c, int cols, int r,
+                           int rows, float x, float y) noexcept {
+  for (int rr = r + 1; rr < rows; ++rr) {
+    const std::size_t j = static_cast<std::size_t>(rr) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
+    if (!(points.range_m[j] > 0.0f)) continue;
+    if (std::hypot(points.x[j] - x, points.y[j] - y) > kVegetationEdgeM || vegetation[j] == kTallVegetation) return -1;
+    if (vegetation[j] == kShortVegetation) return rr;
+  }
+  return -1;
+}
+
+// E20: whether the first `count` returns of column c from row r on are all short vegetation.
+bool short_vegetation_run(const PointsView& points, std::span<const uint8_t> vegetation, int c, int cols, int r,
+                          int rows, int count) noexcept {
+  int seen = 0;
+  for (int rr = r; rr < rows && seen < count; ++rr) {
+    const std::size_t j = static_cast<std::size_t>(rr) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
+    if (!(points.range_m[j] > 0.0f)) continue;
+    if (vegetation[j] != kShortVegetation) return false;
+    ++seen;
+  }
+  return seen == count;
 }
 
 }  // namespace
@@ -406,6 +434,7 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
     bool first = true;
     int skipped = 0;
     bool behind_obstacle = false;
+    bool off_road = false;  // E20: past short vegetation
     float occluder_rise = 0.0f;
     float last_x = 0.0f, last_y = 0.0f, last_z = 0.0f;
     std::size_t stop = kNoStop;     // the first return past the last road point, when the walk ended
@@ -413,10 +442,42 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
     for (int r = 0; r < rows; ++r) {
       const std::size_t i = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
       if (!(points.range_m[i] > 0.0f)) continue;
+      const bool first_return = first;
       if (first) {
         first = false;
         const auto b = static_cast<std::size_t>(azimuth_bin(points.y[i], points.x[i], lut.bins));
         blind[b] = std::min(blind[b], std::hypot(points.x[i], points.y[i]));
+      }
+      // E20: short vegetation is driven over (the height of the walk stays that of the soil before it); tall
+      // vegetation ends the walk.
+      const uint8_t vegetation = grade != nullptr && !grade->vegetation.empty() ? grade->vegetation[i] : uint8_t{0};
+      if (!road[i] && vegetation == kTallVegetation && reach2 > 0.0f) {
+        stop = pending != kNoStop ? pending : i;
+        break;
+      }
+      if (!road[i] && vegetation == kShortVegetation && !behind_obstacle &&
+          (reach2 > 0.0f ||
+           (first_return && short_vegetation_run(points, grade->vegetation, c, cols, r, rows, kVegetationStartReturns)))) {
+        if (reach2 <= 0.0f) last_x = points.x[i], last_y = points.y[i], last_z = points.z[i];
+        off_road = true;
+        skipped = 0;
+        pending = kNoStop;
+        const float d2 = points.x[i] * points.x[i] + points.y[i] * points.y[i];
+        if (d2 > reach2) {
+          reach2 = d2;
+          far = i;
+        }
+        continue;
+      }
+      // E20: the verge of a grass strip (its face, the first tufts) looks like a kerb; short vegetation just past it
+      // tells them apart.
+      if (!road[i] && vegetation == 0 && !behind_obstacle && reach2 > 0.0f && grade != nullptr &&
+          !grade->vegetation.empty()) {
+        const int next = short_vegetation_ahead(points, grade->vegetation, c, cols, r, rows, last_x, last_y);
+        if (next > r) {
+          r = next - 1;
+          continue;
+        }
       }
       // E14: an obstacle return (a parked car, a pole) pauses the walk; road or ground seen past it, within
       // kOccludedGapM of the last road point and kMaxLinkStepM of its height, resumes it.
@@ -446,7 +507,7 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
       }
       if (!road[i] && grade != nullptr && reach2 > 0.0f && !point_label.empty() &&
           point_label[i] == static_cast<uint8_t>(PointLabel::kGround) &&
-          continues_grade(*grade, last_x, last_y, last_z, points.x[i], points.y[i], points.z[i])) {
+          continues_grade(*grade, last_x, last_y, last_z, points.x[i], points.y[i], points.z[i], off_road)) {
         skipped = 0;
       } else if (!road[i]) {
         if (skipped < kRoadWalkSkip && reach2 > 0.0f && !point_label.empty() &&

@@ -10,6 +10,7 @@
 #include "pipeline/stages/elevation_map.h"
 #include "pipeline/stages/polar.h"
 #include "pipeline/stages/road_candidates.h"
+#include "pipeline/stages/vegetation.h"
 
 namespace drivable::pipeline {
 
@@ -77,18 +78,28 @@ int keep_large_components(std::span<const uint8_t> candidate, const PointsView& 
 // face is lower, a ditch's wall lies below and ends the walk); the first return past them goes on with the walk if
 // it is road or ground within kMaxLinkStepM of the last road point's height, else the walk ends there. The cells
 // the obstacle covers stay out of the output through the obstacle layer and M3.
+// Extension E20 (docs/perception.md): with grade->vegetation given, short vegetation is driven over: a vegetation
+// return extends the reach (after a road point, or as the first return of its column when the first
+// kVegetationStartReturns are: the verge beside the blind circle), and from then on the walk goes on over ground points at a drivable grade as in E12 but off the corridor
+// too: the field beyond the verge, which no kerb separates from the road. Returns that are not vegetation are
+// stepped over when short vegetation follows within kVegetationEdgeM (the verge's face and first tufts look like a
+// kerb; a sidewalk beyond a kerb is no vegetation). Tall vegetation ends the walk.
 inline constexpr float kRoadMaxGrade = 0.2f;  // 11 degrees: what a road vehicle climbs
 struct RoadGradeWalk {
   GridShape grid;
   std::span<const uint8_t> step_cell, obstacle_cell;
   float max_grade = 0.2f;
   float corridor_half_width_m = 2.5f;  // only points with |y| within this (the vehicle's path ahead and behind)
+  // E20: per pixel, kShortVegetation / kTallVegetation (vegetation.h) or 0; empty = none known.
+  std::span<const uint8_t> vegetation;
 };
 inline constexpr int kRoadGapBins = 3;
 inline constexpr float kRoadEdgeMaxGapM = 2.0f;  // E15: the reach grows by at most this towards the stopping return
 inline constexpr float kOccludedGapM = 10.0f;       // E14: the road resumes at most this far past the last road point
 inline constexpr float kOccluderMinRiseM = 0.25f;  // E14: an occluder stands this far above the road (a kerb does not)
 inline constexpr int kRoadWalkSkip = 2;
+inline constexpr float kVegetationEdgeM = 1.5f;   // E20: a verge's face and first tufts span at most this
+inline constexpr int kVegetationStartReturns = 3;  // E20: a column starts in vegetation on this many returns
 void road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
                float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area,
                std::span<const uint8_t> point_label = {}, const RoadGradeWalk* grade = nullptr) noexcept;

@@ -391,7 +391,7 @@ TEST(RoadLabelling, RoadAreaGoesOnUpAGradeInTheCorridorUntilAStep) {
   lut.build(g, 36);
   std::vector<float> scratch(72);
   std::vector<uint8_t> area(g.cells()), step(g.cells(), 0), obstacle(g.cells(), 0);
-  const RoadGradeWalk walk{g, step, obstacle, kRoadMaxGrade, 2.5f};
+  const RoadGradeWalk walk{g, step, obstacle, kRoadMaxGrade, 2.5f, {}};
   constexpr auto kG = static_cast<uint8_t>(PointLabel::kGround);
   const std::vector<uint8_t> road{1, 1, 0, 0, 0}, label(5, kG);
   const auto reach = [&](const Cloud& c) {

@@ -1,0 +1,233 @@
+#include "pipeline/stages/vegetation.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace drivable::pipeline {
+
+namespace {
+
+constexpr uint8_t kCandidate = 3;  // vegetation_cell while the cells are classified
+constexpr int kSmoothEnd = 3;      // returns without a jump that make the end of a run
+
+// The soil height at arc `s` from the ends of a rough run (either may be missing: has_* false): interpolated when
+// both ends are known and at most max_run_m apart, else the end within max_edge_m; false when there is none.
+bool soil_height(bool has_left, float left_s, float left_z, bool has_right, float right_s, float right_z, float s,
+                 float max_edge_m, float max_run_m, float& z) noexcept {
+  if (has_left && has_right && right_s - left_s <= max_run_m) {
+    const float span = right_s - left_s;
+    const float u = span > 0.0f ? (s - left_s) / span : 0.5f;
+    z = left_z + u * (right_z - left_z);
+    return true;
+  }
+  const bool left = has_left && s - left_s <= max_edge_m;
+  const bool right = has_right && right_s - s <= max_edge_m;
+  if (left) z = left_z;
+  if (right) z = right_z;
+  return left || right;
+}
+
+}  // namespace
+
+VegetationScratch::VegetationScratch(int cols, std::size_t cells) {
+  const auto n = static_cast<std::size_t>(std::max(cols, 0));
+  cell_count.assign(cells, 0);
+  cell_height_sum.assign(cells, 0.0f);
+  touched.assign(cells, 0);
+  marked.assign(cells, 0);
+  kind.assign(cells, 0);
+  pixel.assign(n, 0);
+  arc_m.assign(n, 0.0f);
+  stretch.assign(n, 0);
+  jumps.assign(n + 1, 0);
+  rough.assign(n, 0);
+}
+
+std::size_t mark_vegetation(const PointsView& points, std::span<const int32_t> pixel_cell, int rows, int cols,
+                            const GridShape& grid, float sensor_height_m, std::span<const uint16_t> cell_points, const VegetationParams& params,
+                            VegetationScratch& scratch, std::span<uint8_t> vegetation,
+                            std::span<uint8_t> vegetation_cell) noexcept {
+  scratch.marked_count = 0;
+  if (rows <= 0 || cols <= 0 || scratch.pixel.size() < static_cast<std::size_t>(cols)) return 0;
+  uint16_t* cell_count = scratch.cell_count.data();
+  float* cell_sum = scratch.cell_height_sum.data();
+  std::size_t touched = 0;
+  int32_t* pixel = scratch.pixel.data();
+  float* arc = scratch.arc_m.data();
+  int32_t* stretch = scratch.stretch.data();
+  const auto same_stretch = [stretch](int a, int b) noexcept { return stretch[a] == stretch[b]; };
+  int32_t* jumps = scratch.jumps.data();
+  uint8_t* rough = scratch.rough.data();
+  for (int r = 0; r < rows; ++r) {
+    const auto row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
+    int n = 0;
+    for (int c = 0; c < cols; ++c) {
+      const std::size_t i = row0 + static_cast<std::size_t>(c);
+      vegetation[i] = 0;
+      if (points.range_m[i] > 0.0f && pixel_cell[i] >= 0) pixel[n++] = static_cast<int32_t>(i);
+    }
+    // Arc length along the ring (the tangential part of each step: grass tufts throw the range of grazing
+    // returns back and forth by tenths of a metre), with a break where the ring leaves the surface.
+    for (int k = 0; k < n; ++k) {
+      if (k == 0) {
+        arc[k] = 0.0f;
+        stretch[k] = 0;
+        continue;
+      }
+      const auto a = static_cast<std::size_t>(pixel[k - 1]), b = static_cast<std::size_t>(pixel[k]);
+      const float rho_a = std::hypot(points.x[a], points.y[a]), rho_b = std::hypot(points.x[b], points.y[b]);
+      const float along = std::abs(points.x[a] * points.y[b] - points.y[a] * points.x[b]) / std::max(rho_b, 0.1f);
+      const bool linked = along <= params.max_neighbour_gap_m && std::abs(rho_b - rho_a) <= params.max_radial_jump_m &&
+                          std::abs(points.z[b] - points.z[a]) <= params.max_step_m;
+      stretch[k] = stretch[k - 1] + (linked ? 0 : 1);
+      arc[k] = linked ? arc[k - 1] + along : 0.0f;
+    }
+    jumps[0] = 0;
+    for (int k = 0; k < n; ++k) {
+      int jump = 0;
+      if (k > 0 && k < n - 1 && same_stretch(k - 1, k + 1)) {
+        const float z = points.z[static_cast<std::size_t>(pixel[k])];
+        const float mid = 0.5f * (points.z[static_cast<std::size_t>(pixel[k - 1])] +
+                                  points.z[static_cast<std::size_t>(pixel[k + 1])]);
+        // Range noise moves a steep return up and down: the threshold grows with the sine of its depression.
+        const auto i = static_cast<std::size_t>(pixel[k]);
+        const float steep = std::max(sensor_height_m - z, 0.0f) / std::max(points.range_m[i], 0.1f);
+        const float threshold = std::max(params.jump_m, params.noise_jumps * params.range_noise_m * steep);
+        jump = std::abs(z - mid) > threshold ? 1 : 0;
+      }
+      jumps[k + 1] = jumps[k] + jump;
+    }
+    // The window [lo, hi) of returns within half_window_m along the ring (arc grows with k: two pointers).
+    for (int k = 0, lo = 0, hi = 0; k < n; ++k) {
+      while (!same_stretch(lo, k) || arc[k] - arc[lo] > params.half_window_m) ++lo;
+      while (hi < n && same_stretch(hi, k) && arc[hi] - arc[k] <= params.half_window_m) ++hi;
+      rough[k] = jumps[hi] - jumps[lo] >= params.min_jumps ? 1 : 0;
+    }
+    // Runs of rough returns, against the soil at their ends.
+    for (int a = 0; a < n;) {
+      if (!rough[a]) {
+        ++a;
+        continue;
+      }
+      // The run goes on over smooth stretches shorter than merge_gap_m (flat tops between tufts), so that its ends
+      // are on the surface beside the vegetation.
+      int b = a;
+      for (int j = a + 1; j < n && same_stretch(b, j) && arc[j] - arc[b] <= params.merge_gap_m; ++j) {
+        if (rough[j]) b = j;
+      }
+      const int next = b + 1;
+      // The window spills half a metre past the vegetation: the run is from its first jump to its last.
+      while (a < b && jumps[a + 1] == jumps[a]) ++a;
+      while (b > a && jumps[b + 1] == jumps[b]) --b;
+      // An end is the surface beside the vegetation only where that is smooth for a few returns (not the first
+      // return of a stretch that starts inside the vegetation).
+      const int e = kSmoothEnd;
+      const bool has_left = a >= e && same_stretch(a - e, a) && jumps[a] == jumps[a - e];
+      const bool has_right = b + e < n && same_stretch(b, b + e) && jumps[b + e + 1] == jumps[b + 1];
+      const float left_s = has_left ? arc[a - 1] : 0.0f, right_s = has_right ? arc[b + 1] : 0.0f;
+      // The soil there is the lowest return of the smooth surface within soil_reach_m beyond the end: the ring
+      // climbs the face of a grass strip smoothly before its first jump.
+      float left_z = 0.0f, right_z = 0.0f;
+      if (has_left) {
+        left_z = points.z[static_cast<std::size_t>(pixel[a - 1])];
+        for (int j = a - 2; j >= 0 && same_stretch(j, a - 1) && arc[a - 1] - arc[j] <= params.soil_reach_m; --j)
+          left_z = std::min(left_z, points.z[static_cast<std::size_t>(pixel[j])]);
+      }
+      if (has_right) {
+        right_z = points.z[static_cast<std::size_t>(pixel[b + 1])];
+        for (int j = b + 2; j < n && same_stretch(j, b + 1) && arc[j] - arc[b + 1] <= params.soil_reach_m; ++j)
+          right_z = std::min(right_z, points.z[static_cast<std::size_t>(pixel[j])]);
+      }
+      for (int k = a; k <= b; ++k) {
+        const auto i = static_cast<std::size_t>(pixel[k]);
+        float soil = 0.0f;
+        if (!soil_height(has_left, left_s, left_z, has_right, right_s, right_z, arc[k], params.max_edge_m,
+                         params.max_run_m, soil)) {
+          continue;
+        }
+        const float above = points.z[i] - soil;
+        if (above < params.min_height_m) continue;
+        const auto cell = static_cast<std::size_t>(pixel_cell[i]);
+        if (cell_count[cell] == 0) scratch.touched[touched++] = static_cast<int32_t>(cell);
+        if (cell_count[cell] < UINT16_MAX) ++cell_count[cell];
+        cell_sum[cell] += above;
+        vegetation[i] = 1;
+      }
+      a = next;
+    }
+  }
+  // Cells most of whose returns are vegetation; then of those the short ones: a vehicle drives over a patch of
+  // vegetation, not a tuft, so the height that counts is the mean over the vegetation cells around (5 x 5 cells).
+  std::size_t candidates = 0;
+  for (std::size_t k = 0; k < touched; ++k) {
+    const auto cell = static_cast<std::size_t>(scratch.touched[k]);
+    if (2 * static_cast<int>(cell_count[cell]) > static_cast<int>(cell_points[cell])) {
+      vegetation_cell[cell] = kCandidate;  // any non-zero value: the patch loop below reads "vegetation or not"
+      scratch.touched[candidates++] = static_cast<int32_t>(cell);
+    } else {
+      cell_count[cell] = 0;
+      cell_sum[cell] = 0.0f;
+    }
+  }
+  std::size_t short_cells = 0;
+  const int grid_cols = grid.cols;
+  for (std::size_t k = 0; k < candidates; ++k) {
+    const int cell = scratch.touched[k];
+    const int r = cell / grid_cols, c = cell % grid_cols;
+    float sum = 0.0f;
+    int cells = 0;
+    const int pr = params.patch_radius_cells;
+    for (int rr = std::max(r - pr, 0); rr <= std::min(r + pr, grid.rows - 1); ++rr) {
+      for (int cc = std::max(c - pr, 0); cc <= std::min(c + pr, grid_cols - 1); ++cc) {
+        const auto j = static_cast<std::size_t>(grid.index(rr, cc));
+        if (vegetation_cell[j] == 0) continue;
+        sum += cell_sum[j] / static_cast<float>(cell_count[j]);
+        ++cells;
+      }
+    }
+    const bool is_short = cells >= params.min_patch_cells && sum <= params.max_height_m * static_cast<float>(cells);
+    scratch.kind[k] = is_short ? kShortVegetation : kTallVegetation;
+    short_cells += is_short ? 1 : 0;
+  }
+  for (std::size_t k = 0; k < candidates; ++k) {
+    const auto cell = static_cast<std::size_t>(scratch.touched[k]);
+    vegetation_cell[cell] = scratch.kind[k];
+    scratch.marked[k] = static_cast<int32_t>(cell);
+    cell_count[cell] = 0;
+    cell_sum[cell] = 0.0f;
+  }
+  scratch.marked_count = candidates;
+  const std::size_t pixels = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
+  for (std::size_t i = 0; i < pixels; ++i) {
+    vegetation[i] = pixel_cell[i] >= 0 ? vegetation_cell[static_cast<std::size_t>(pixel_cell[i])] : uint8_t{0};
+  }
+  return short_cells;
+}
+
+int drop_vegetation_edges(std::span<const float> g, std::span<const float> cell_max_z,
+                          std::span<const uint8_t> vegetation_cell, std::span<const int32_t> cells,
+                          const GridShape& grid, float verge_rise_m, std::span<uint8_t> step_cell,
+                          std::span<uint8_t> obstacle_cell) noexcept {
+  int cleared = 0;
+  for (const int32_t v : cells) {
+    const auto vi = static_cast<std::size_t>(v);
+    if (vegetation_cell[vi] != kShortVegetation) continue;
+    const int r = v / grid.cols, c = v % grid.cols;
+    for (int rr = std::max(r - 2, 0); rr <= std::min(r + 2, grid.rows - 1); ++rr) {
+      for (int cc = std::max(c - 2, 0); cc <= std::min(c + 2, grid.cols - 1); ++cc) {
+        const auto j = static_cast<std::size_t>(grid.index(rr, cc));
+        if (step_cell[j] && (j == vi || g[j] < g[vi])) {
+          step_cell[j] = 0;
+          ++cleared;
+        }
+        if (obstacle_cell[j] && cell_max_z[j] <= cell_max_z[vi] + verge_rise_m) {
+          obstacle_cell[j] = 0;
+          ++cleared;
+        }
+      }
+    }
+  }
+  return cleared;
+}
+
+}  // namespace drivable::pipeline
