@@ -51,7 +51,6 @@ void PerceptionBuffers::allocate(const config::Config& config, int image_rows_, 
   pixel_cell.assign(pixels, -1);
   point_label.assign(pixels, 0);
   road_pixel.assign(pixels, 0);
-  vegetation_point.assign(pixels, 0);
 
   cell_min_z.assign(cells, kInf);
   cell_max_z.assign(cells, -kInf);

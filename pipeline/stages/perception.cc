@@ -239,8 +239,8 @@ void GroundStage::process(Frame& frame) noexcept {
   drop_radial_fill_steps(b.ground_g, b.cell_points, grid_, g_b_box_, params_, b.step_cell);
   // E20: short vegetation is driven over; it does not step. Its cells lie among those with returns.
   fill_box_except(std::span<uint8_t>(b.vegetation_cell), grid_, old_counts, CellBox{}, uint8_t{0});
-  mark_vegetation(points, pixel_cell, b.image_rows, b.image_cols, grid_, static_cast<float>(b.sensor_height_m), b.cell_points, vegetation_, vegetation_scratch_,
-                  head(b.vegetation_point, pixels_of(frame)), b.vegetation_cell);
+  b.short_vegetation_cells = mark_vegetation(points, pixel_cell, b.image_rows, b.image_cols, grid_, static_cast<float>(b.sensor_height_m), b.cell_points, vegetation_, vegetation_scratch_,
+                  b.vegetation_cell);
   b.ground_box = g_b_box_;
   b.ground_box_known = true;
   fill_box_except(std::span<uint8_t>(b.obstacle_cell), grid_, old_counts, cells, uint8_t{0});
@@ -327,7 +327,8 @@ void RoadStage::process(Frame& frame) noexcept {
   keep_large_components(candidate_, points, kMaxLinkStepM, rows, cols, min_component_, anchor, parent_, size_,
                         head(b.road_pixel, pixels_of(frame)));
   const RoadGradeWalk grade_walk{grid_, b.step_cell, b.obstacle_cell, kRoadMaxGrade, 2.5f,
-                                 head(std::as_const(b.vegetation_point), pixels_of(frame))};
+                                 b.short_vegetation_cells > 0 ? std::span<const uint8_t>(b.vegetation_cell)
+                                                              : std::span<const uint8_t>()};
   road_area(points, head(std::as_const(b.road_pixel), pixels_of(frame)), rows, cols, lut_, blind, boundary_,
             b.road_area, road_labels_, &grade_walk);
 }

@@ -120,7 +120,6 @@ struct PerceptionBuffers {
   std::vector<int32_t> pixel_cell;   // elevation-map cell of the point, -1 = no return / outside
   std::vector<uint8_t> point_label;  // PointLabel
   std::vector<uint8_t> road_pixel;   // 1 = road point (Eq. 8, Eq. 9, large component)
-  std::vector<uint8_t> vegetation_point;  // 1 = a return of short vegetation (E20, vegetation.h)
 
   // Per cell, full resolution.
   std::vector<float> cell_min_z, cell_max_z;  // metres; +inf / -inf where empty
@@ -148,6 +147,7 @@ struct PerceptionBuffers {
   std::vector<uint8_t> obstacle_cell;         // 1 = obstacle for reachability and output (docs/perception.md)
   std::vector<uint8_t> step_cell;             // 1 = ground model steps to a neighbour cell (kerb), not drivable
   std::vector<uint8_t> vegetation_cell;       // kShortVegetation / kTallVegetation / 0 (E20, vegetation.h); 0 outside count_box
+  std::size_t short_vegetation_cells = 0;     // of them short
   std::vector<uint8_t> road_area;             // M2
   std::vector<uint8_t> reach_mask;            // search mask of Section 3.1 step 1 (upsampled)
   std::vector<uint8_t> reachable;             // M3

@@ -394,25 +394,27 @@ bool continues_grade(const RoadGradeWalk& w, float px, float py, float pz, float
 
 // E20: the row of the first short-vegetation return of column c after row r within kVegetationEdgeM (horizontal) of
 // (x, y), with no tall vegetation before it; -1 if there is none.
-int short_vegetation_ahead(const PointsView& points, std::span<const uint8_t> vegetation, int c, int cols, int r,
-                           int rows, float x, float y) noexcept {
+int short_vegetation_ahead(const PointsView& points, const RoadGradeWalk& walk, int c, int cols, int r, int rows,
+                           float x, float y) noexcept {
   for (int rr = r + 1; rr < rows; ++rr) {
     const std::size_t j = static_cast<std::size_t>(rr) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
     if (!(points.range_m[j] > 0.0f)) continue;
-    if (std::hypot(points.x[j] - x, points.y[j] - y) > kVegetationEdgeM || vegetation[j] == kTallVegetation) return -1;
-    if (vegetation[j] == kShortVegetation) return rr;
+    const uint8_t vegetation = walk.vegetation_at(points.x[j], points.y[j]);
+    const float dx = points.x[j] - x, dy = points.y[j] - y;
+    if (dx * dx + dy * dy > kVegetationEdgeM * kVegetationEdgeM || vegetation == kTallVegetation) return -1;
+    if (vegetation == kShortVegetation) return rr;
   }
   return -1;
 }
 
 // E20: whether the first `count` returns of column c from row r on are all short vegetation.
-bool short_vegetation_run(const PointsView& points, std::span<const uint8_t> vegetation, int c, int cols, int r,
-                          int rows, int count) noexcept {
+bool short_vegetation_run(const PointsView& points, const RoadGradeWalk& walk, int c, int cols, int r, int rows,
+                          int count) noexcept {
   int seen = 0;
   for (int rr = r; rr < rows && seen < count; ++rr) {
     const std::size_t j = static_cast<std::size_t>(rr) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
     if (!(points.range_m[j] > 0.0f)) continue;
-    if (vegetation[j] != kShortVegetation) return false;
+    if (walk.vegetation_at(points.x[j], points.y[j]) != kShortVegetation) return false;
     ++seen;
   }
   return seen == count;
@@ -450,14 +452,15 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
       }
       // E20: short vegetation is driven over (the height of the walk stays that of the soil before it); tall
       // vegetation ends the walk.
-      const uint8_t vegetation = grade != nullptr && !grade->vegetation.empty() ? grade->vegetation[i] : uint8_t{0};
+      const uint8_t vegetation =
+          !road[i] && grade != nullptr ? grade->vegetation_at(points.x[i], points.y[i]) : uint8_t{0};
       if (!road[i] && vegetation == kTallVegetation && reach2 > 0.0f) {
         stop = pending != kNoStop ? pending : i;
         break;
       }
       if (!road[i] && vegetation == kShortVegetation && !behind_obstacle &&
           (reach2 > 0.0f ||
-           (first_return && short_vegetation_run(points, grade->vegetation, c, cols, r, rows, kVegetationStartReturns)))) {
+           (first_return && short_vegetation_run(points, *grade, c, cols, r, rows, kVegetationStartReturns)))) {
         if (reach2 <= 0.0f) last_x = points.x[i], last_y = points.y[i], last_z = points.z[i];
         off_road = true;
         skipped = 0;
@@ -472,8 +475,8 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
       // E20: the verge of a grass strip (its face, the first tufts) looks like a kerb; short vegetation just past it
       // tells them apart.
       if (!road[i] && vegetation == 0 && !behind_obstacle && reach2 > 0.0f && grade != nullptr &&
-          !grade->vegetation.empty()) {
-        const int next = short_vegetation_ahead(points, grade->vegetation, c, cols, r, rows, last_x, last_y);
+          !grade->vegetation_cell.empty()) {
+        const int next = short_vegetation_ahead(points, *grade, c, cols, r, rows, last_x, last_y);
         if (next > r) {
           r = next - 1;
           continue;

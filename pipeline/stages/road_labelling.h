@@ -78,7 +78,7 @@ int keep_large_components(std::span<const uint8_t> candidate, const PointsView& 
 // face is lower, a ditch's wall lies below and ends the walk); the first return past them goes on with the walk if
 // it is road or ground within kMaxLinkStepM of the last road point's height, else the walk ends there. The cells
 // the obstacle covers stay out of the output through the obstacle layer and M3.
-// Extension E20 (docs/perception.md): with grade->vegetation given, short vegetation is driven over: a vegetation
+// Extension E20 (docs/perception.md): with grade->vegetation_cell given, short vegetation is driven over: a vegetation
 // return extends the reach (after a road point, or as the first return of its column when the first
 // kVegetationStartReturns are: the verge beside the blind circle), and from then on the walk goes on over ground points at a drivable grade as in E12 but off the corridor
 // too: the field beyond the verge, which no kerb separates from the road. Returns that are not vegetation are
@@ -90,8 +90,13 @@ struct RoadGradeWalk {
   std::span<const uint8_t> step_cell, obstacle_cell;
   float max_grade = 0.2f;
   float corridor_half_width_m = 2.5f;  // only points with |y| within this (the vehicle's path ahead and behind)
-  // E20: per pixel, kShortVegetation / kTallVegetation (vegetation.h) or 0; empty = none known.
-  std::span<const uint8_t> vegetation;
+  // E20: per grid cell, kShortVegetation / kTallVegetation (vegetation.h) or 0; empty = none known.
+  std::span<const uint8_t> vegetation_cell;
+  [[nodiscard]] uint8_t vegetation_at(float x, float y) const noexcept {
+    if (vegetation_cell.empty()) return 0;
+    const int cell = grid.cell_of(x, y);
+    return cell < 0 ? uint8_t{0} : vegetation_cell[static_cast<std::size_t>(cell)];
+  }
 };
 inline constexpr int kRoadGapBins = 3;
 inline constexpr float kRoadEdgeMaxGapM = 2.0f;  // E15: the reach grows by at most this towards the stopping return

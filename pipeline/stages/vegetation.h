@@ -44,6 +44,7 @@ struct VegetationScratch {
   std::vector<float> arc_m;      // distance along the ring from the start of the return's stretch
   std::vector<int32_t> stretch;  // stretches of the ring without a gap, numbered in column order
   std::vector<int32_t> jumps;    // prefix sums of the jumps
+  std::vector<int32_t> jump_at;  // the returns where z jumps (the cheap bound)
   std::vector<uint8_t> rough;
   // Per cell, 0 between calls: vegetation returns and the sum of their heights above the soil.
   std::vector<uint16_t> cell_count;
@@ -57,19 +58,17 @@ struct VegetationScratch {
   VegetationScratch(int cols, std::size_t cells);
 };
 
-// Values of vegetation_cell and vegetation_point (0 = not vegetation).
+// Values of vegetation_cell (0 = not vegetation).
 inline constexpr uint8_t kShortVegetation = 1;
 inline constexpr uint8_t kTallVegetation = 2;
 
 // vegetation_cell[c] = kShortVegetation / kTallVegetation for the cells most of whose returns are vegetation, by the
 // mean height of their patch (vegetation_cell must be 0 elsewhere on entry: the caller clears the cells it set
-// before, which lie among the cells with returns); vegetation_point[i] = the
-// class of the cell of return i (0 for pixels without a return in the map) over the rows * cols range map.
-// Returns outside the map (pixel_cell < 0) take no part. Returns the short-vegetation cells.
+// before, which lie among the cells with returns). Returns outside the map (pixel_cell < 0) take no part. The cells
+// set are listed in scratch.cells(). Returns the short-vegetation cells.
 std::size_t mark_vegetation(const PointsView& points, std::span<const int32_t> pixel_cell, int rows, int cols,
                             const GridShape& grid, float sensor_height_m, std::span<const uint16_t> cell_points, const VegetationParams& params,
-                            VegetationScratch& scratch, std::span<uint8_t> vegetation_point,
-                            std::span<uint8_t> vegetation_cell) noexcept;
+                            VegetationScratch& scratch, std::span<uint8_t> vegetation_cell) noexcept;
 
 // Clears the marks that short vegetation makes around the cells in `cells` (the vegetation cells: VegetationScratch
 // ::marked) that are short: the steps (E1) on them and on the cells within two cells whose model height G is below

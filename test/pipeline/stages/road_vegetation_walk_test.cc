@@ -31,7 +31,7 @@ class VegetationWalk : public ::testing::Test {
   // The farthest distance along the column that the road area covers.
   float reach(const std::vector<Return>& column, bool with_vegetation = true) {
     std::vector<float> x, y, z, r;
-    std::vector<uint8_t> road, label, vegetation;
+    std::vector<uint8_t> road, label, vegetation(grid.cells(), 0);
     for (const Return& p : column) {
       x.push_back(p.d * std::sqrt(0.5f));
       y.push_back(p.d * std::sqrt(0.5f));
@@ -39,7 +39,7 @@ class VegetationWalk : public ::testing::Test {
       r.push_back(p.d);
       road.push_back(p.road);
       label.push_back(kG);
-      vegetation.push_back(p.vegetation);
+      vegetation[static_cast<std::size_t>(grid.cell_of(x.back(), y.back()))] = p.vegetation;
     }
     const RoadGradeWalk walk{grid, step, obstacle, kRoadMaxGrade, 2.5f,
                              with_vegetation ? std::span<const uint8_t>(vegetation) : std::span<const uint8_t>()};

@@ -47,7 +47,7 @@ struct Marked {
   GridShape grid{100, 100, 0.2f, 50, 50};
   std::vector<int32_t> pixel_cell;
   std::vector<uint16_t> cell_points;
-  std::vector<uint8_t> point, cell;
+  std::vector<uint8_t> cell;
   std::size_t short_cells = 0;
   VegetationScratch scratch;
   explicit Marked(const Rings& rings, const VegetationParams& params = {})
@@ -59,10 +59,9 @@ struct Marked {
       pixel_cell[i] = grid.cell_of(rings.x[i], rings.y[i]);
       if (pixel_cell[i] >= 0) ++cell_points[static_cast<std::size_t>(pixel_cell[i])];
     }
-    point.assign(pixels, 0);
     cell.assign(grid.cells(), 0);
-    short_cells = mark_vegetation(rings.view(), pixel_cell, rings.rows, rings.cols, grid, 1.8f, cell_points, params,
-                                  scratch, point, cell);
+    short_cells =
+        mark_vegetation(rings.view(), pixel_cell, rings.rows, rings.cols, grid, 1.8f, cell_points, params, scratch, cell);
   }
   [[nodiscard]] uint8_t at(float px, float py) const { return cell[static_cast<std::size_t>(grid.cell_of(px, py))]; }
 };
@@ -87,12 +86,10 @@ TEST(Vegetation, ShortGrassBesideTheRoadIsShortVegetationAndTheRoadIsNot) {
   EXPECT_GE(grass_short, grass * 3 / 4);
   for (const float py : {-2.0f, -1.0f, 0.0f, 1.0f, 1.5f, 5.6f})
     EXPECT_EQ(m.at(std::sqrt(64.0f - py * py), py), 0) << py;
-  // Per return: the class of its cell.
-  for (std::size_t i = 0; i < m.point.size(); ++i) {
-    if (m.pixel_cell[i] >= 0) {
-      EXPECT_EQ(m.point[i], m.cell[static_cast<std::size_t>(m.pixel_cell[i])]);
-    }
-  }
+  // The cells set are listed.
+  int listed_short = 0;
+  for (const int32_t c : m.scratch.cells()) listed_short += m.cell[static_cast<std::size_t>(c)] == kShortVegetation ? 1 : 0;
+  EXPECT_EQ(static_cast<std::size_t>(listed_short), m.short_cells);
 }
 
 TEST(Vegetation, TallGrassIsTallVegetation) {
