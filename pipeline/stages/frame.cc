@@ -62,6 +62,7 @@ void PerceptionBuffers::allocate(const config::Config& config, int image_rows_, 
   cell_obstacle_points.assign(cells, 0);
   obstacle_cell.assign(cells, 0);
   step_cell.assign(cells, 0);
+  vegetation_cell.assign(cells, 0);
   road_area.assign(cells, 0);
   reach_mask.assign(cells, 0);
   reachable.assign(cells, 0);

@@ -146,6 +146,8 @@ struct PerceptionBuffers {
   std::vector<uint16_t> cell_obstacle_points; // points labelled obstacle by Eq. 4 (saturating)
   std::vector<uint8_t> obstacle_cell;         // 1 = obstacle for reachability and output (docs/perception.md)
   std::vector<uint8_t> step_cell;             // 1 = ground model steps to a neighbour cell (kerb), not drivable
+  std::vector<uint8_t> vegetation_cell;       // kShortVegetation / kTallVegetation / 0 (E20, vegetation.h); 0 outside count_box
+  std::size_t short_vegetation_cells = 0;     // of them short
   std::vector<uint8_t> road_area;             // M2
   std::vector<uint8_t> reach_mask;            // search mask of Section 3.1 step 1 (upsampled)
   std::vector<uint8_t> reachable;             // M3
