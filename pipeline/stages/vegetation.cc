@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pipeline/stages/vegetation_ring.h"
+
 namespace drivable::pipeline {
 
 namespace {
@@ -46,10 +48,18 @@ VegetationScratch::VegetationScratch(int cols, std::size_t cells) {
   jumps.assign(n + 1, 0);
   jump_at.assign(n, 0);
   rough.assign(n, 0);
+  ring_z.assign(n, 0.0f);
+  ring_range.assign(n, 0.0f);
+  ring_x.assign(n, 0.0f);
+  ring_y.assign(n, 0.0f);
+  rho.assign(n, 0.0f);
+  along.assign(n, 0.0f);
+  linked.assign(n, 0);
 }
 
-// One stretch of a ring: returns pixel[0..n) in column order. Accumulates the vegetation returns' heights above
-// the soil into the cell sums of `acc`.
+// One stretch of a ring: returns 0..n) of the ring's compacted returns (pixel, z; their jumps by find_jumps: the
+// indices in [jump, jump_end), relative to the stretch's first return). Accumulates the vegetation returns'
+// heights above the soil into the cell sums of `acc`.
 struct CellSums {
   uint16_t* count;
   float* sum;
@@ -57,10 +67,20 @@ struct CellSums {
   std::size_t touched_count;
 };
 
-void mark_runs(const PointsView& points, std::span<const int32_t> pixel_cell, const int32_t* pixel, int n,
-               float sensor_height_m, const VegetationParams& params, VegetationScratch& scratch,
-               CellSums& acc) noexcept {
-  const float noise_scale = params.noise_jumps * params.range_noise_m;
+struct Stretch {
+  const int32_t* pixel;
+  const float* z;
+  int n;
+  const int32_t* jump;  // the ring's jumps in this stretch, increasing, as ring indices
+  const int32_t* jump_end;
+  int first;            // ring index of return 0
+};
+
+void mark_runs(const PointsView& points, std::span<const int32_t> pixel_cell, const Stretch& s,
+               const VegetationParams& params, VegetationScratch& scratch, CellSums& acc) noexcept {
+  const int32_t* pixel = s.pixel;
+  const float* zs = s.z;
+  const int n = s.n;
   float* arc = scratch.arc_m.data();
   int32_t* stretch = scratch.stretch.data();
   const auto same_stretch = [stretch](int a, int b) noexcept { return stretch[a] == stretch[b]; };
@@ -68,43 +88,54 @@ void mark_runs(const PointsView& points, std::span<const int32_t> pixel_cell, co
   uint8_t* rough = scratch.rough.data();
   // Arc length along the ring (the tangential part of each step: grass tufts throw the range of grazing
   // returns back and forth by tenths of a metre), with a break where the ring leaves the surface.
-  float ax = 0.0f, ay = 0.0f, az = 0.0f, a_rho = 0.0f;
+  float* xs = scratch.ring_x.data();
+  float* ys = scratch.ring_y.data();
   for (int k = 0; k < n; ++k) {
     const auto b = static_cast<std::size_t>(pixel[k]);
-    const float bx = points.x[b], by = points.y[b], bz = points.z[b];
-    const float b_rho = std::sqrt(bx * bx + by * by);
-    if (k == 0) {
-      arc[k] = 0.0f;
-      stretch[k] = 0;
+    xs[k] = points.x[b];
+    ys[k] = points.y[b];
+  }
+  const float* along = scratch.along.data();
+  const uint8_t* linked = scratch.linked.data();
+  ring_links(xs, ys, zs, n, {params.max_neighbour_gap_m, params.max_radial_jump_m, params.max_step_m},
+             scratch.rho.data(), scratch.along.data(), scratch.linked.data());
+  if (n > 0) {
+    arc[0] = 0.0f;
+    stretch[0] = 0;
+  }
+  for (int k = 1; k < n; ++k) {
+    stretch[k] = stretch[k - 1] + (linked[k] != 0 ? 0 : 1);
+    arc[k] = linked[k] != 0 ? arc[k - 1] + along[k] : 0.0f;
+  }
+  // The jumps of find_jumps, less those whose neighbours are not both in the return's stretch (jumps[k]: how many
+  // before return k).
+  {
+    int count = 0, filled = 0;  // jumps[0..filled] hold count
+    jumps[0] = 0;
+    for (const int32_t* j = s.jump; j != s.jump_end; ++j) {
+      const int k = *j - s.first;
+      if (k <= 0 || k >= n - 1 || !same_stretch(k - 1, k + 1)) continue;
+      std::fill(jumps + filled + 1, jumps + k + 1, count);
+      filled = k;
+      ++count;
+    }
+    std::fill(jumps + filled + 1, jumps + n + 1, count);
+  }
+  // The window [lo, hi) of returns within half_window_m along the ring, per stretch (arc grows with k there: two
+  // pointers); a stretch with fewer than min_jumps jumps has no rough return.
+  for (int s0 = 0; s0 < n;) {
+    int s1 = s0 + 1;
+    while (s1 < n && stretch[s1] == stretch[s0]) ++s1;
+    if (jumps[s1] - jumps[s0] < params.min_jumps) {
+      std::fill(rough + s0, rough + s1, uint8_t{0});
     } else {
-      const float along = std::abs(ax * by - ay * bx) / std::max(b_rho, 0.1f);
-      const bool linked = along <= params.max_neighbour_gap_m && std::abs(b_rho - a_rho) <= params.max_radial_jump_m &&
-                          std::abs(bz - az) <= params.max_step_m;
-      stretch[k] = stretch[k - 1] + (linked ? 0 : 1);
-      arc[k] = linked ? arc[k - 1] + along : 0.0f;
+      for (int k = s0, lo = s0, hi = s0; k < s1; ++k) {
+        while (arc[k] - arc[lo] > params.half_window_m) ++lo;
+        while (hi < s1 && arc[hi] - arc[k] <= params.half_window_m) ++hi;
+        rough[k] = jumps[hi] - jumps[lo] >= params.min_jumps ? 1 : 0;
+      }
     }
-    ax = bx, ay = by, az = bz, a_rho = b_rho;
-  }
-  jumps[0] = 0;
-  for (int k = 0; k < n; ++k) {
-    int jump = 0;
-    if (k > 0 && k < n - 1 && same_stretch(k - 1, k + 1)) {
-      const float z = points.z[static_cast<std::size_t>(pixel[k])];
-      const float mid = 0.5f * (points.z[static_cast<std::size_t>(pixel[k - 1])] +
-                                points.z[static_cast<std::size_t>(pixel[k + 1])]);
-      // Range noise moves a steep return up and down: the threshold grows with the sine of its depression.
-      // |z - mid| > max(jump_m, noise_jumps x range_noise_m x (h - z) / range), without the division.
-      const float range = points.range_m[static_cast<std::size_t>(pixel[k])];
-      const float noise = noise_scale * std::max(sensor_height_m - z, 0.0f);
-      jump = std::abs(z - mid) * range > std::max(params.jump_m * range, noise) ? 1 : 0;
-    }
-    jumps[k + 1] = jumps[k] + jump;
-  }
-  // The window [lo, hi) of returns within half_window_m along the ring (arc grows with k: two pointers).
-  for (int k = 0, lo = 0, hi = 0; k < n; ++k) {
-    while (!same_stretch(lo, k) || arc[k] - arc[lo] > params.half_window_m) ++lo;
-    while (hi < n && same_stretch(hi, k) && arc[hi] - arc[k] <= params.half_window_m) ++hi;
-    rough[k] = jumps[hi] - jumps[lo] >= params.min_jumps ? 1 : 0;
+    s0 = s1;
   }
   // Runs of rough returns, against the soil at their ends.
   for (int a = 0; a < n;) {
@@ -132,25 +163,24 @@ void mark_runs(const PointsView& points, std::span<const int32_t> pixel_cell, co
     // climbs the face of a grass strip smoothly before its first jump.
     float left_z = 0.0f, right_z = 0.0f;
     if (has_left) {
-      left_z = points.z[static_cast<std::size_t>(pixel[a - 1])];
+      left_z = zs[a - 1];
       for (int j = a - 2; j >= 0 && same_stretch(j, a - 1) && arc[a - 1] - arc[j] <= params.soil_reach_m; --j)
-        left_z = std::min(left_z, points.z[static_cast<std::size_t>(pixel[j])]);
+        left_z = std::min(left_z, zs[j]);
     }
     if (has_right) {
-      right_z = points.z[static_cast<std::size_t>(pixel[b + 1])];
+      right_z = zs[b + 1];
       for (int j = b + 2; j < n && same_stretch(j, b + 1) && arc[j] - arc[b + 1] <= params.soil_reach_m; ++j)
-        right_z = std::min(right_z, points.z[static_cast<std::size_t>(pixel[j])]);
+        right_z = std::min(right_z, zs[j]);
     }
     for (int k = a; k <= b; ++k) {
-      const auto i = static_cast<std::size_t>(pixel[k]);
       float soil = 0.0f;
       if (!soil_height(has_left, left_s, left_z, has_right, right_s, right_z, arc[k], params.max_edge_m,
                        params.max_run_m, soil)) {
         continue;
       }
-      const float above = points.z[i] - soil;
+      const float above = zs[k] - soil;
       if (above < params.min_height_m) continue;
-      const auto cell = static_cast<std::size_t>(pixel_cell[i]);
+      const auto cell = static_cast<std::size_t>(pixel_cell[static_cast<std::size_t>(pixel[k])]);
       if (acc.count[cell] == 0) acc.touched[acc.touched_count++] = static_cast<int32_t>(cell);
       if (acc.count[cell] < UINT16_MAX) ++acc.count[cell];
       acc.sum[cell] += above;
@@ -165,36 +195,32 @@ std::size_t mark_vegetation(const PointsView& points, std::span<const int32_t> p
                             std::span<uint8_t> vegetation_cell) noexcept {
   scratch.marked_count = 0;
   if (rows <= 0 || cols <= 0 || scratch.pixel.size() < static_cast<std::size_t>(cols)) return 0;
-  const float noise_scale = params.noise_jumps * params.range_noise_m;
+  const JumpTest test{params.jump_m, params.noise_jumps * params.range_noise_m, sensor_height_m};
   uint16_t* cell_count = scratch.cell_count.data();
   float* cell_sum = scratch.cell_height_sum.data();
   CellSums acc{cell_count, cell_sum, scratch.touched.data(), 0};
   int32_t* pixel = scratch.pixel.data();
+  float* ring_z = scratch.ring_z.data();
   int32_t* jump_at = scratch.jump_at.data();
   for (int r = 0; r < rows; ++r) {
     // The ring's returns, and where z jumps against its two neighbours (without the tests of mark_runs: a cheap
     // bound). Only where min_jumps of those lie close together can a return be rough; the rest of the ring (most
     // of a street: road, walls) is left out.
     const auto row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
-    int n = 0, jump_count = 0;
-    float z1 = 0.0f, z2 = 0.0f;  // the last two returns' heights
-    for (int c = 0; c < cols; ++c) {
-      const std::size_t i = row0 + static_cast<std::size_t>(c);
-      if (!(points.range_m[i] > 0.0f) || pixel_cell[i] < 0) continue;
-      const float z = points.z[i];
-      if (n >= 2) {
-        const float range = points.range_m[static_cast<std::size_t>(pixel[n - 1])];
-        const float noise = noise_scale * std::max(sensor_height_m - z1, 0.0f);
-        if (std::abs(z1 - 0.5f * (z2 + z)) * range > std::max(params.jump_m * range, noise)) jump_at[jump_count++] = n - 1;
-      }
-      z2 = z1;
-      z1 = z;
-      pixel[n++] = static_cast<int32_t>(i);
-    }
-    if (jump_count < params.min_jumps) continue;
+    const int n = gather_ring(points.range_m.data() + row0, points.z.data() + row0, pixel_cell.data() + row0, cols,
+                              static_cast<int32_t>(row0), pixel, ring_z, scratch.ring_range.data());
+    const int jump_count = find_jumps(ring_z, scratch.ring_range.data(), n, test, jump_at);
+    if (jump_count == 0 || jump_count < params.min_jumps) continue;
     // Groups of jumps each within kHotGap returns of the last, with at least min_jumps; each with kHotMargin returns
     // either side (the soil beyond a run, the window's spill), merged where they overlap.
     int seg0 = -1, seg1 = -1;
+    const auto run_segment = [&]() noexcept {
+      const int32_t* end = jump_at + jump_count;
+      const int32_t* first = std::lower_bound(static_cast<const int32_t*>(jump_at), end, seg0);
+      const int32_t* last = std::lower_bound(first, end, seg1);
+      mark_runs(points, pixel_cell, {pixel + seg0, ring_z + seg0, seg1 - seg0, first, last, seg0}, params, scratch,
+                acc);
+    };
     for (int g = 0; g < jump_count;) {
       int h = g;
       while (h + 1 < jump_count && jump_at[h + 1] - jump_at[h] <= kHotGap) ++h;
@@ -203,14 +229,14 @@ std::size_t mark_vegetation(const PointsView& points, std::span<const int32_t> p
         if (seg1 >= s0) {
           seg1 = s1;
         } else {
-          if (seg0 >= 0) mark_runs(points, pixel_cell, pixel + seg0, seg1 - seg0, sensor_height_m, params, scratch, acc);
+          if (seg0 >= 0) run_segment();
           seg0 = s0;
           seg1 = s1;
         }
       }
       g = h + 1;
     }
-    if (seg0 >= 0) mark_runs(points, pixel_cell, pixel + seg0, seg1 - seg0, sensor_height_m, params, scratch, acc);
+    if (seg0 >= 0) run_segment();
   }
   const std::size_t touched = acc.touched_count;
   // Cells most of whose returns are vegetation; then of those the short ones: a vehicle drives over a patch of

@@ -46,6 +46,10 @@ struct VegetationScratch {
   std::vector<int32_t> jumps;    // prefix sums of the jumps
   std::vector<int32_t> jump_at;  // the returns where z jumps (the cheap bound)
   std::vector<uint8_t> rough;
+  std::vector<float> ring_z, ring_range;  // z and range of the ring's returns (as pixel)
+  std::vector<float> ring_x, ring_y;      // x, y of a hot stretch's returns, and the links between them
+  std::vector<float> rho, along;          // (vegetation_ring.h ring_links)
+  std::vector<uint8_t> linked;
   // Per cell, 0 between calls: vegetation returns and the sum of their heights above the soil.
   std::vector<uint16_t> cell_count;
   std::vector<float> cell_height_sum;
