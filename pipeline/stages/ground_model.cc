@@ -46,7 +46,7 @@ void init_reference(const PointsView& points, std::span<const int32_t> pixel_cel
   const auto finish = [&](std::size_t c) noexcept {
     if (low_count[c] == 0) return;
     const float value = g_from_height(g[c] / static_cast<float>(low_count[c]), h);
-    g[c] = (value > 0.0f && value <= 255.0f) ? value : 0.0f;
+    g[c] = value > 0.0f ? value : 0.0f;
   };
   std::size_t c = 0;
 #if defined(__SSE2__)
@@ -88,7 +88,7 @@ std::size_t init_reference_touched(const PointsView& points, std::span<const int
   for (std::size_t k = 0; k < count; ++k) {
     const auto c = static_cast<std::size_t>(touched[k]);
     const float value = g_from_height(g[c] / static_cast<float>(low_count[c]), h);
-    g[c] = (value > 0.0f && value <= 255.0f) ? value : 0.0f;
+    g[c] = value > 0.0f ? value : 0.0f;
   }
   return count;
 }
@@ -571,6 +571,17 @@ CellBox box_of_cells(std::span<const int32_t> cells, const GridShape& grid) noex
     c1 = std::max(c1, c);
   }
   return CellBox{first / grid.cols, last / grid.cols + 1, c0, c1 + 1};
+}
+
+void drop_steep_high_ground(const GridShape& grid, float height_limit_m, float max_grade, std::span<const int32_t> cells,
+                            std::span<float> g) noexcept {
+  for (const int32_t cell : cells) {
+    const auto c = static_cast<std::size_t>(cell);
+    if (!(g[c] > 255.0f)) continue;
+    const int row = cell / grid.cols, col = cell % grid.cols;
+    const float distance = std::hypot(grid.centre_x(row), grid.centre_y(col));
+    if (height_from_g(g[c], height_limit_m) > max_grade * distance) g[c] = 0.0f;
+  }
 }
 
 }  // namespace drivable::pipeline

@@ -32,7 +32,8 @@ struct GroundModelParams {
 }
 
 // Eq. 5 for every ground cell: the mean height of the points within vh_th of the cell minimum, as a grey value.
-// Obstacle and unknown cells, and cells whose value falls outside (0, 255], get 0. `low_count` is scratch (one
+// Obstacle and unknown cells, and cells whose value is not positive (below -H/2), get 0; values above 255 (ground
+// higher than H/2 over the vehicle, a hill ahead) are kept. `low_count` is scratch (one
 // entry per cell).
 void init_reference(const PointsView& points, std::span<const int32_t> pixel_cell, std::span<const uint8_t> cell_state,
                     std::span<const float> cell_min_z, const GroundModelParams& params, std::span<uint16_t> low_count,
@@ -96,5 +97,12 @@ int mark_steps_box(std::span<const float> g, const GridShape& grid, const CellBo
 
 // The bounding box of the cells listed in `cells` (flat indices of `grid`); empty for an empty list.
 [[nodiscard]] CellBox box_of_cells(std::span<const int32_t> cells, const GridShape& grid) noexcept;
+
+// Ground above H/2 (G > 255, docs/perception.md choice 2) is kept only where a drivable grade from the vehicle could
+// reach it: its height over the vehicle at most max_grade x its cell centre's distance (a hill ahead, not the top of
+// a wall or a rack that one ring hit). Other such cells of `cells` get 0.
+inline constexpr float kHighGroundGrade = 0.15f;  // a steep road's grade, kept on average from the vehicle
+void drop_steep_high_ground(const GridShape& grid, float height_limit_m, float max_grade, std::span<const int32_t> cells,
+                            std::span<float> g) noexcept;
 
 }  // namespace drivable::pipeline

@@ -209,6 +209,8 @@ void GroundStage::process(Frame& frame) noexcept {
   const auto pixel_cell = head(std::as_const(b.pixel_cell), pixels_of(frame));
   low_cell_count_ = init_reference_touched(points, pixel_cell, b.cell_state, b.cell_min_z, params_, low_count_, g_a_,
                                            low_cells_, low_cell_count_);
+  drop_steep_high_ground(grid_, params_.height_limit_m, kHighGroundGrade,
+                         std::span<const int32_t>(low_cells_.data(), low_cell_count_), g_a_);
   // G is 0 away from the low cells: the dilation, the filter and the steps run on their box only (most of the grid
   // on a street between walls), and of the box the buffer's last scan left only the part outside it is cleared.
   const CellBox low_box = box_of_cells(std::span<const int32_t>(low_cells_.data(), low_cell_count_), grid_);
@@ -279,6 +281,7 @@ RoadStage::RoadStage(const config::Config& config, const drivers::ImageGeometry&
   size_.assign(pixels, 0);
   candidate_.assign(pixels, 0);
   road_labels_.assign(pixels, 0);
+  field_seeds_.assign(static_cast<std::size_t>(std::max(geometry.cols, 1)), 0);
 }
 
 void RoadStage::reconfigure(const config::PerceptionConfig& p) noexcept {
@@ -318,11 +321,21 @@ void RoadStage::process(Frame& frame) noexcept {
   anchor.radius_m = blind_radius(lowest + tilt, height, blind_margin_m_, max_distance_m_) + kAnchorReachM;
   keep_large_components(candidate_, points, kMaxLinkStepM, rows, cols, min_component_, anchor, parent_, size_,
                         head(b.road_pixel, pixels_of(frame)));
-  const RoadGradeWalk grade_walk{grid_, b.step_cell, b.obstacle_cell, kRoadMaxGrade, 2.5f,
-                                 b.short_vegetation_cells > 0 ? std::span<const uint8_t>(b.vegetation_cell)
-                                                              : std::span<const uint8_t>()};
-  road_area(points, head(std::as_const(b.road_pixel), pixels_of(frame)), rows, cols, lut_, blind, boundary_,
-            b.road_area, road_labels_, &grade_walk, &grid_);
+  const bool vegetation = b.short_vegetation_cells > 0;
+  RoadGradeWalk grade_walk{grid_, b.step_cell, b.obstacle_cell, kRoadMaxGrade, 2.5f,
+                           vegetation ? std::span<const uint8_t>(b.vegetation_cell) : std::span<const uint8_t>()};
+  if (vegetation) grade_walk.field_seeds = field_seeds_;
+  const int seeds = road_area(points, head(std::as_const(b.road_pixel), pixels_of(frame)), rows, cols, lut_, blind,
+                              boundary_, b.road_area, road_labels_, &grade_walk, &grid_);
+  // E21: the field beyond a verge that some walk crossed becomes road for every column that sees it.
+  if (seeds > 0 && adopt_field_components(candidate_, parent_, size_, min_component_, kMinFieldSeeds,
+                                          std::span<const int32_t>(field_seeds_).first(static_cast<std::size_t>(seeds)),
+                                          head(b.road_pixel, pixels_of(frame))) > 0) {
+    grade_walk.field_seeds = {};
+    grade_walk.bridge_to_field = true;
+    road_area(points, head(std::as_const(b.road_pixel), pixels_of(frame)), rows, cols, lut_, blind, boundary_,
+              b.road_area, road_labels_, &grade_walk, &grid_);
+  }
 }
 
 // ------------------------------------------------------------------------------------------------------------ reachable

@@ -118,6 +118,7 @@ class RoadStage final : public Stage {
   PolarLut lut_;
   std::vector<float> s_dth_, boundary_, gaps_;
   std::vector<int32_t> stride_, index_, parent_, size_;
+  std::vector<int32_t> field_seeds_;  // E21: one per column
   std::vector<uint8_t> candidate_, road_labels_;
 };
 

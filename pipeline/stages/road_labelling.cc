@@ -1,6 +1,7 @@
 #include "pipeline/stages/road_labelling.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -405,9 +406,95 @@ int keep_large_components(std::span<const uint8_t> candidate, const PointsView& 
   return kept;
 }
 
+int adopt_field_components(std::span<const uint8_t> candidate, std::span<const int32_t> parent,
+                           std::span<const int32_t> size, int min_pixels, int min_seeds,
+                           std::span<const int32_t> seeds, std::span<uint8_t> road) noexcept {
+  // A root's parent is itself and a run start's parent is its root (flatten_and_count), so two steps reach the root
+  // from any candidate.
+  const auto root_of = [&](std::size_t i) noexcept {
+    return static_cast<std::size_t>(parent[static_cast<std::size_t>(parent[i])]);
+  };
+  std::array<std::size_t, kMaxFieldComponents> roots{};
+  std::array<int, kMaxFieldComponents> votes{};
+  int found = 0;
+  for (const int32_t seed : seeds) {
+    const auto i = static_cast<std::size_t>(seed);
+    if (i >= candidate.size() || !candidate[i] || road[i]) continue;
+    const std::size_t root = root_of(i);
+    const int32_t s = size[root];
+    if (s < 0 || (s & kCount) < min_pixels) continue;  // kept already, or small
+    const auto* at = std::find(roots.begin(), roots.begin() + found, root);
+    if (at != roots.begin() + found) {
+      ++votes[static_cast<std::size_t>(at - roots.begin())];
+    } else if (found < kMaxFieldComponents) {
+      votes[static_cast<std::size_t>(found)] = 1;
+      roots[static_cast<std::size_t>(found++)] = root;
+    }
+  }
+  // Only components that the walks of min_seeds columns reach: one misread return opens no field.
+  int kept = 0;
+  for (int k = 0; k < found; ++k) {
+    if (votes[static_cast<std::size_t>(k)] >= min_seeds) roots[static_cast<std::size_t>(kept++)] = roots[static_cast<std::size_t>(k)];
+  }
+  found = kept;
+  if (found == 0) return 0;
+  int adopted = 0;
+  const std::size_t n = candidate.size();
+  const auto visit = [&](std::size_t i) noexcept {
+    if (road[i]) return;
+    const std::size_t root = root_of(i);
+    if (std::find(roots.begin(), roots.begin() + found, root) == roots.begin() + found) return;
+    road[i] = kFieldRoad;
+    ++adopted;
+  };
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  for (; i + 16 <= n; i += 16) {
+    for (unsigned bits = nonzero16(candidate.data() + i); bits != 0; bits &= bits - 1) {
+      visit(i + static_cast<std::size_t>(std::countr_zero(bits)));
+    }
+  }
+#endif
+  for (; i < n; ++i) {
+    if (candidate[i]) visit(i);
+  }
+  return adopted;
+}
+
 namespace {
 
 constexpr std::size_t kNoStop = ~std::size_t{0};  // road_area: no return ended the walk
+
+// E21: the row of the first field pixel (road value kFieldRoad) of column c from row r on, reached over returns
+// that are ground or short vegetation (at least one of them vegetation) within kFieldBridgeM of (x, y); up to
+// kRoadWalkSkip obstacle returns less than kOccluderMinRiseM above the lowest other return before them are tufts
+// (grass tops above the ground model) and crossed. -1 if there is none.
+int field_bridge(const PointsView& points, std::span<const uint8_t> road, std::span<const uint8_t> point_label,
+                 const RoadGradeWalk& walk, int c, int cols, int r, int rows, float x, float y) noexcept {
+  bool vegetation_seen = false;
+  int tufts = 0;
+  float lowest = std::numeric_limits<float>::infinity();
+  for (int rr = r; rr < rows; ++rr) {
+    const std::size_t j = static_cast<std::size_t>(rr) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
+    if (!(points.range_m[j] > 0.0f)) continue;
+    if (road[j] == kFieldRoad) return vegetation_seen ? rr : -1;
+    const float dx = points.x[j] - x, dy = points.y[j] - y;
+    if (dx * dx + dy * dy > kFieldBridgeM * kFieldBridgeM) return -1;
+    const uint8_t vegetation = walk.vegetation_at(points.x[j], points.y[j]);
+    if (vegetation == kTallVegetation) return -1;
+    if (point_label[j] == static_cast<uint8_t>(PointLabel::kObstacle)) {
+      if (++tufts > kRoadWalkSkip || !(points.z[j] < lowest + kOccluderMinRiseM)) return -1;  // none before: -1
+      continue;
+    }
+    if (vegetation == kShortVegetation) {
+      vegetation_seen = true;
+    } else if (point_label[j] != static_cast<uint8_t>(PointLabel::kGround)) {
+      return -1;
+    }
+    lowest = std::min(lowest, points.z[j]);
+  }
+  return -1;
+}
 
 // E12: q goes on from p at a drivable grade with no step or obstacle cell on the line between them.
 // E20: off_road (past short vegetation), anywhere, not only in the corridor.
@@ -457,9 +544,12 @@ bool short_vegetation_run(const PointsView& points, const RoadGradeWalk& walk, i
 
 }  // namespace
 
-void road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
-               float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area,
-               std::span<const uint8_t> point_label, const RoadGradeWalk* grade, const GridShape* lut_grid) noexcept {
+int road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
+              float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area,
+              std::span<const uint8_t> point_label, const RoadGradeWalk* grade, const GridShape* lut_grid) noexcept {
+  const bool record_seeds = grade != nullptr && !grade->field_seeds.empty() && !point_label.empty();
+  const bool bridge = grade != nullptr && grade->bridge_to_field && !point_label.empty();
+  int seeds = 0;
   const auto bins_u = static_cast<std::size_t>(lut.bins);
   const std::span<float> boundary = scratch.first(bins_u);
   const std::span<float> blind = scratch.subspan(bins_u, bins_u);
@@ -472,6 +562,8 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
     int skipped = 0;
     bool behind_obstacle = false;
     bool off_road = false;  // E20: past short vegetation
+    bool seeded = false;    // E21: this column's field seed is written
+    bool from_road = false;  // E21: the walk met a road point (seeds come only from walks that started on road)
     float occluder_rise = 0.0f;
     float last_x = 0.0f, last_y = 0.0f, last_z = 0.0f;
     std::size_t stop = kNoStop;     // the first return past the last road point, when the walk ended
@@ -547,6 +639,11 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
           point_label[i] == static_cast<uint8_t>(PointLabel::kGround) &&
           continues_grade(*grade, last_x, last_y, last_z, points.x[i], points.y[i], points.z[i], off_road)) {
         skipped = 0;
+        if (record_seeds && off_road && from_road && !seeded && vegetation == 0 &&
+            seeds < static_cast<int>(grade->field_seeds.size())) {
+          grade->field_seeds[static_cast<std::size_t>(seeds++)] = static_cast<int32_t>(i);
+          seeded = true;
+        }
       } else if (!road[i]) {
         if (skipped < kRoadWalkSkip && reach2 > 0.0f && !point_label.empty() &&
             point_label[i] == static_cast<uint8_t>(PointLabel::kGround) &&
@@ -554,6 +651,18 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
           if (pending == kNoStop) pending = i;
           ++skipped;
           continue;
+        }
+        if (bridge && !behind_obstacle) {
+          // E21: the field a verge separates from the road, reached from the blind circle or past the walk's end.
+          const int to = field_bridge(points, road, point_label, *grade, c, cols, r, rows,
+                                      reach2 > 0.0f ? last_x : points.x[i], reach2 > 0.0f ? last_y : points.y[i]);
+          if (to > r) {
+            r = to - 1;
+            off_road = true;
+            skipped = 0;
+            pending = kNoStop;
+            continue;
+          }
         }
         stop = pending != kNoStop ? pending : i;
         break;
@@ -564,6 +673,7 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
       }
       skipped = 0;
       pending = kNoStop;
+      if (road[i] == 1) from_road = true;
       last_x = points.x[i], last_y = points.y[i], last_z = points.z[i];
       const float d2 = points.x[i] * points.x[i] + points.y[i] * points.y[i];
       if (d2 > reach2) {
@@ -600,7 +710,7 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
   for (std::size_t b = 0; b < bins_u; ++b) blind[b] = std::max(blind[b], boundary[b]);
   if (lut_grid != nullptr && lut_grid->cells() == area.size()) {
     fill_within_reach(*lut_grid, lut, blind, area);
-    return;
+    return seeds;
   }
   const std::size_t cells = area.size();
   const float* distance = lut.distance_m.data();
@@ -608,6 +718,7 @@ void road_area(const PointsView& points, std::span<const uint8_t> road, int rows
   const float* reach = blind.data();
   uint8_t* out = area.data();
   for (std::size_t c = 0; c < cells; ++c) out[c] = distance[c] <= reach[bin[c]] ? 1 : 0;
+  return seeds;
 }
 
 }  // namespace drivable::pipeline

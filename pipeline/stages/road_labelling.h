@@ -97,7 +97,16 @@ struct RoadGradeWalk {
     const int cell = grid.cell_of(x, y);
     return cell < 0 ? uint8_t{0} : vegetation_cell[static_cast<std::size_t>(cell)];
   }
+  // E21 (docs/perception.md), first walk: the first ground pixel each column's walk accepts past short vegetation
+  // (a point of the field beyond a verge) is written here, at most one per column; empty = not recorded.
+  std::span<int32_t> field_seeds{};
+  // E21, second walk: pixels with road value kFieldRoad (the field's components, adopt_field_components) are reached
+  // over a bridge of ground and short-vegetation returns, from the start of a column or where its walk would end.
+  bool bridge_to_field = false;
 };
+// E21: road value of a pixel of an adopted field component (road pixels are 1).
+inline constexpr uint8_t kFieldRoad = 2;
+inline constexpr float kFieldBridgeM = 15.0f;  // E21: the longest bridge to a field pixel (a 3 m verge crossed at 12 deg)
 inline constexpr int kRoadGapBins = 3;
 inline constexpr float kRoadEdgeMaxGapM = 2.0f;  // E15: the reach grows by at most this towards the stopping return
 inline constexpr float kOccludedGapM = 10.0f;       // E14: the road resumes at most this far past the last road point
@@ -107,9 +116,20 @@ inline constexpr float kVegetationEdgeM = 1.5f;   // E20: a verge's face and fir
 inline constexpr int kVegetationStartReturns = 3;  // E20: a column starts in vegetation on this many returns
 // With `lut_grid` (the grid `lut` was built for) the cells are filled by fill_within_reach (road_area_fill.h), which
 // skips the lookups of the cells outside the box the reach allows; the same area.
-void road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
-               float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area,
-               std::span<const uint8_t> point_label = {}, const RoadGradeWalk* grade = nullptr,
-               const GridShape* lut_grid = nullptr) noexcept;
+// Returns the number of field seeds written (E21; 0 without grade->field_seeds).
+int road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
+              float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area,
+              std::span<const uint8_t> point_label = {}, const RoadGradeWalk* grade = nullptr,
+              const GridShape* lut_grid = nullptr) noexcept;
+
+// E21 (docs/perception.md): the road candidates' components (parent and size as keep_large_components left them)
+// with at least min_pixels pixels that hold at least min_seeds field seeds and are not road become road with value
+// kFieldRoad: the field beyond a verge that the walks of many columns crossed, for every column that sees it. The
+// first kMaxFieldComponents components seeded are considered. Returns the pixels adopted.
+inline constexpr int kMaxFieldComponents = 16;
+inline constexpr int kMinFieldSeeds = 2;  // E21: walks of two columns at least (one could be a misread verge)
+int adopt_field_components(std::span<const uint8_t> candidate, std::span<const int32_t> parent,
+                           std::span<const int32_t> size, int min_pixels, int min_seeds,
+                           std::span<const int32_t> seeds, std::span<uint8_t> road) noexcept;
 
 }  // namespace drivable::pipeline

@@ -87,6 +87,40 @@ TEST(GroundModel, ReferenceOfEquation5UsesTheLowPointsOnly) {
   EXPECT_NEAR(height_from_g(g[static_cast<std::size_t>(kTiny.index(1, 1))], 5.0f), 0.015f, 1e-5f);
 }
 
+TEST(GroundModel, ReferenceKeepsGroundAboveHalfTheHeightLimitAndDropsGroundBelowIt) {
+  // Ground 3.0 m above the vehicle (a hill 30 m ahead on a 15 % grade): G = 255 / 5 * (3.0 + 2.5) = 280.5, past
+  // the 8-bit grey range of the paper's image but kept (G is float). Ground at -2.6 m: G < 0, unknown.
+  Cloud c;
+  c.add(0.05f, 0.05f, 3.0f);
+  c.add(0.25f, 0.05f, -2.6f);
+  std::vector<int32_t> pixel_cell(2);
+  std::vector<float> mn(kTiny.cells()), mx(kTiny.cells()), g(kTiny.cells());
+  std::vector<uint16_t> n(kTiny.cells()), low(kTiny.cells());
+  std::vector<uint8_t> state(kTiny.cells());
+  const CellStats stats{mn, mx, n};
+  project_points(c.view(), kTiny, pixel_cell, stats);
+  classify_cells(stats, 0.15f, state);
+  init_reference(c.view(), pixel_cell, state, mn, GroundModelParams{}, low, g);
+  EXPECT_NEAR(g[static_cast<std::size_t>(kTiny.index(1, 1))], 280.5f, 1e-3f);
+  EXPECT_EQ(g[static_cast<std::size_t>(kTiny.index(2, 1))], 0.0f);
+}
+
+TEST(GroundModel, GroundAboveHalfTheHeightLimitStaysOnlyWithinADrivableGrade) {
+  // 1 x 200 cells of 0.2 m, vehicle at cell 0: ground 3.0 m up at 25 m (12 %) stays, 3.0 m up at 15 m (20 %: the
+  // top of a wall one ring hit) does not; ground at 2.0 m (G <= 255) stays at any distance.
+  const GridShape grid{200, 1, 0.2f, 0, 0};
+  std::vector<float> g(grid.cells(), 0.0f);
+  const auto cell = [&](float x) { return grid.cell_of(x, 0.05f); };
+  const std::vector<int32_t> cells{cell(25.0f), cell(15.0f), cell(5.0f)};
+  g[static_cast<std::size_t>(cells[0])] = g_from_height(3.0f, 5.0f);
+  g[static_cast<std::size_t>(cells[1])] = g_from_height(3.0f, 5.0f);
+  g[static_cast<std::size_t>(cells[2])] = g_from_height(2.0f, 5.0f);
+  drop_steep_high_ground(grid, 5.0f, kHighGroundGrade, cells, g);
+  EXPECT_NEAR(height_from_g(g[static_cast<std::size_t>(cells[0])], 5.0f), 3.0f, 1e-4f);
+  EXPECT_EQ(g[static_cast<std::size_t>(cells[1])], 0.0f);
+  EXPECT_NEAR(height_from_g(g[static_cast<std::size_t>(cells[2])], 5.0f), 2.0f, 1e-4f);
+}
+
 TEST(GroundModel, DilationOfEquation6FillsOnlyUnknownCellsWithTheMinimumOfThe24Neighbourhood) {
   // 7 x 7, all unknown except three cells. Worked by hand:
   //  - (3,3) = 0 sees (1,1)=50, (3,5)=40, (5,5)=60 within its 5 x 5 window -> 40.
