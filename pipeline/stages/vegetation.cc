@@ -132,7 +132,8 @@ void mark_runs(const PointsView& points, std::span<const int32_t> pixel_cell, co
       for (int k = s0, lo = s0, hi = s0; k < s1; ++k) {
         while (arc[k] - arc[lo] > params.half_window_m) ++lo;
         while (hi < s1 && arc[hi] - arc[k] <= params.half_window_m) ++hi;
-        rough[k] = jumps[hi] - jumps[lo] >= params.min_jumps ? 1 : 0;
+        const int j = jumps[hi] - jumps[lo];
+        rough[k] = j >= params.min_jumps && static_cast<float>(j) >= params.min_jump_share * static_cast<float>(hi - lo) ? 1 : 0;
       }
     }
     s0 = s1;

@@ -23,6 +23,8 @@ struct VegetationParams {
   float noise_jumps = 3.0f;          // makes in a second difference of a return seen that steeply
   float half_window_m = 0.5f;        // the returns within this (along the ring) each side of a return are looked at
   int min_jumps = 5;                 // of them at least this many jump (a kerb the ring crosses makes two or three)
+  float min_jump_share = 0.05f;      // and at least this share of them: 1.3 m out a ring has ~200 returns per metre, and
+                                     // range noise alone makes five jumps among them (false grass on a concrete floor)
   float max_neighbour_gap_m = 0.3f;  // ring neighbours farther apart along the ring are not neighbours,
   float max_radial_jump_m = 3.0f;    // nor those this much apart in horizontal range (a pole before the field),
   float max_step_m = 0.5f;           // nor those this much apart in height
