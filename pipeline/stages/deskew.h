@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "drivers/common/scan.h"
+#include "pipeline/stages/front_simd.h"
 #include "pipeline/stages/stage.h"
 
 namespace drivable::pipeline {
@@ -40,6 +41,20 @@ int deskew_image(const MotionSamples& motion, const EgoPose& reference, int64_t 
 int deskew_image(const MotionSamples& motion, const EgoPose& reference, int64_t start_time_ns,
                  drivers::RangeImage& image, std::span<ColumnMotion> columns, std::span<float> by_element) noexcept;
 
+// Where deskew_image writes layer 0 as it was before the move (PerceptionBuffers::skewed_*): image.rows * image.cols
+// floats each.
+struct SkewedCopy {
+  std::span<float> x, y, z;
+};
+
+// The by_element deskew_image that also writes layer 0 before the move into `skewed` in the same pass over the
+// points, with the kernel `simd` (front_simd.h; every kernel gives the same coordinates bit for bit). `skewed` is
+// written whenever it is large enough, also when nothing moves (returns 0). Falls back to a copy and the by_element
+// overload when `skewed` or `by_element` is too small.
+int deskew_image(const MotionSamples& motion, const EgoPose& reference, int64_t start_time_ns,
+                 drivers::RangeImage& image, std::span<ColumnMotion> columns, std::span<float> by_element,
+                 const SkewedCopy& skewed, FrontSimd simd) noexcept;
+
 // The stage: deskew_image on the frame when the scan is in the vehicle frame and poses are there.
 class DeskewStage final : public Stage {
  public:
@@ -50,6 +65,7 @@ class DeskewStage final : public Stage {
  private:
   std::vector<ColumnMotion> columns_;
   std::vector<float> by_element_;  // 12 per column, deskew_image's vector path
+  FrontSimd simd_ = front_simd_best();
 };
 
 }  // namespace drivable::pipeline

@@ -1,10 +1,15 @@
 #include "pipeline/stages/elevation_map.h"
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <limits>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#endif
+#if defined(DRIVABLE_FRONT_AVX2)
+#include <immintrin.h>
 #endif
 
 namespace drivable::pipeline {
@@ -63,22 +68,95 @@ int horizontal_max(__m128i v) noexcept {
 }
 #endif
 
-// The scatter of Eq. 2 (min / max / count per cell) of the pixels whose cell is known. Returns the points inside.
-int scatter_points(const PointsView& points, std::span<const int32_t> pixel_cell, const CellStats& stats) noexcept {
+// One point into its cell's min / max / count (the scatter of Eq. 2).
+inline void add_point(const CellStats& stats, std::size_t c, float z) noexcept {
+  stats.min_z[c] = std::min(stats.min_z[c], z);
+  stats.max_z[c] = std::max(stats.max_z[c], z);
+  if (stats.points[c] != std::numeric_limits<uint16_t>::max()) ++stats.points[c];
+}
+
+// The scatter of Eq. 2 of the pixels [begin, size) whose cell is known. Returns the points inside.
+int scatter_points(const PointsView& points, std::span<const int32_t> pixel_cell, const CellStats& stats,
+                   std::size_t begin = 0) noexcept {
   int inside = 0;
   const std::size_t n = pixel_cell.size();
-  for (std::size_t k = 0; k < n; ++k) {
+  for (std::size_t k = begin; k < n; ++k) {
     const int cell = pixel_cell[k];
     if (cell < 0) continue;
-    const auto c = static_cast<std::size_t>(cell);
-    const float z = points.z[k];
-    stats.min_z[c] = std::min(stats.min_z[c], z);
-    stats.max_z[c] = std::max(stats.max_z[c], z);
-    if (stats.points[c] != std::numeric_limits<uint16_t>::max()) ++stats.points[c];
+    add_point(stats, static_cast<std::size_t>(cell), points.z[k]);
     ++inside;
   }
   return inside;
 }
+
+// Row and column ranges of cells, inclusive; empty while row1 < row0.
+struct CellRange {
+  int row0 = std::numeric_limits<int>::max(), row1 = std::numeric_limits<int>::min();
+  int col0 = std::numeric_limits<int>::max(), col1 = std::numeric_limits<int>::min();
+};
+
+#if defined(DRIVABLE_FRONT_AVX2)
+__attribute__((target("avx2"))) inline __m256i floor8(__m256 q, __m256& in_range) noexcept {
+  const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7FFFFFFF));
+  const __m256i t = _mm256_cvttps_epi32(q);
+  in_range = _mm256_and_ps(in_range, _mm256_cmp_ps(_mm256_and_ps(q, abs_mask), _mm256_set1_ps(1073741824.0f),
+                                                   _CMP_LT_OQ));  // false for NaN too
+  return _mm256_add_epi32(t, _mm256_castps_si256(_mm256_cmp_ps(_mm256_cvtepi32_ps(t), q, _CMP_GT_OQ)));
+}
+
+// project_points_box's cells, ranges and scatter of the points [0, end) eight at a time (cells_of4's operations per
+// lane), the scatter in index order right behind the cells. Returns the points inside; `range` takes the cells hit.
+__attribute__((target("avx2"))) int project_avx2(const PointsView& points, const GridShape& grid,
+                                                 std::span<int32_t> pixel_cell, const CellStats& stats,
+                                                 std::size_t end, CellRange& range) noexcept {
+  const __m256 cell_m = _mm256_set1_ps(grid.cell_m), zero = _mm256_setzero_ps();
+  const __m256i minus_one = _mm256_set1_epi32(-1), rows = _mm256_set1_epi32(grid.rows);
+  const __m256i cols = _mm256_set1_epi32(grid.cols);
+  const __m256i vehicle_row = _mm256_set1_epi32(grid.vehicle_row), vehicle_col = _mm256_set1_epi32(grid.vehicle_col);
+  const __m256i high = _mm256_set1_epi32(std::numeric_limits<int>::max());
+  const __m256i low = _mm256_set1_epi32(std::numeric_limits<int>::min());
+  __m256i rmin = high, rmax = low, cmin = high, cmax = low;
+  int inside = 0;
+  for (std::size_t i = 0; i + 8 <= end; i += 8) {
+    __m256 ok = _mm256_cmp_ps(_mm256_loadu_ps(points.range_m.data() + i), zero, _CMP_GT_OQ);
+    const __m256i r =
+        _mm256_add_epi32(floor8(_mm256_div_ps(_mm256_loadu_ps(points.x.data() + i), cell_m), ok), vehicle_row);
+    const __m256i c =
+        _mm256_add_epi32(floor8(_mm256_div_ps(_mm256_loadu_ps(points.y.data() + i), cell_m), ok), vehicle_col);
+    const __m256i in_grid =
+        _mm256_and_si256(_mm256_and_si256(_mm256_cmpgt_epi32(r, minus_one), _mm256_cmpgt_epi32(rows, r)),
+                         _mm256_and_si256(_mm256_cmpgt_epi32(c, minus_one), _mm256_cmpgt_epi32(cols, c)));
+    const __m256i keep = _mm256_and_si256(in_grid, _mm256_castps_si256(ok));
+    const __m256i index = _mm256_add_epi32(_mm256_mullo_epi32(r, cols), c);
+    const __m256i cells = _mm256_blendv_epi8(minus_one, index, keep);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(pixel_cell.data() + i), cells);
+    auto kept = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(keep)));
+    if (kept == 0) continue;
+    rmin = _mm256_min_epi32(rmin, _mm256_blendv_epi8(high, r, keep));
+    rmax = _mm256_max_epi32(rmax, _mm256_blendv_epi8(low, r, keep));
+    cmin = _mm256_min_epi32(cmin, _mm256_blendv_epi8(high, c, keep));
+    cmax = _mm256_max_epi32(cmax, _mm256_blendv_epi8(low, c, keep));
+    inside += std::popcount(kept);
+    for (; kept != 0; kept &= kept - 1) {
+      const auto k = i + static_cast<std::size_t>(std::countr_zero(kept));
+      add_point(stats, static_cast<std::size_t>(pixel_cell[k]), points.z[k]);
+    }
+  }
+  alignas(32) std::array<int32_t, 8> v;
+  const auto reduce = [&v](int& out, bool lowest) noexcept {
+    for (int32_t e : v) out = lowest ? std::min(out, e) : std::max(out, e);
+  };
+  _mm256_store_si256(reinterpret_cast<__m256i*>(v.data()), rmin);
+  reduce(range.row0, true);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(v.data()), rmax);
+  reduce(range.row1, false);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(v.data()), cmin);
+  reduce(range.col0, true);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(v.data()), cmax);
+  reduce(range.col1, false);
+  return inside;
+}
+#endif
 
 // classify_cells over cells [begin, end).
 void classify_range(const CellStats& stats, float obstacle_spread_m, std::size_t begin, std::size_t end,
@@ -145,17 +223,36 @@ int project_points(const PointsView& points, const GridShape& grid, std::span<in
 
 int project_points_box(const PointsView& points, const GridShape& grid, std::span<int32_t> pixel_cell,
                        const CellStats& stats, const CellBox& clear, CellBox& occupied) noexcept {
+  return project_points_box(points, grid, pixel_cell, stats, clear, occupied, front_simd_best());
+}
+
+int project_points_box(const PointsView& points, const GridShape& grid, std::span<int32_t> pixel_cell,
+                       const CellStats& stats, const CellBox& clear, CellBox& occupied, FrontSimd simd) noexcept {
   constexpr float kInf = std::numeric_limits<float>::infinity();
   fill_cells(stats.min_z, grid, clear, kInf);
   fill_cells(stats.max_z, grid, clear, -kInf);
   fill_cells(stats.points, grid, clear, uint16_t{0});
   const std::size_t n = points.size();
   // The cells as in project_points, with the row and column ranges of the cells hit on the way.
-  int r0 = std::numeric_limits<int>::max(), r1 = std::numeric_limits<int>::min();
-  int c0 = r0, c1 = r1;
+  CellRange range;
+  int inside = 0;
   std::size_t i = 0;
+#if defined(DRIVABLE_FRONT_AVX2)
+  if (simd == FrontSimd::kAvx2 && front_avx2_available()) {
+    i = n - n % 8;
+    inside = project_avx2(points, grid, pixel_cell, stats, i, range);
+  }
+#else
+  (void)simd;
+#endif
+  const std::size_t scattered = i;  // points [0, scattered) are in the stats already
+  int& r0 = range.row0;
+  int& r1 = range.row1;
+  int& c0 = range.col0;
+  int& c1 = range.col1;
 #if defined(__SSE2__)
-  const __m128i high = _mm_set1_epi32(std::numeric_limits<int>::max()), low = _mm_set1_epi32(std::numeric_limits<int>::min());
+  const __m128i high = _mm_set1_epi32(std::numeric_limits<int>::max());
+  const __m128i low = _mm_set1_epi32(std::numeric_limits<int>::min());
   __m128i rmin = high, rmax = low, cmin = high, cmax = low;
   for (; i + 4 <= n; i += 4) {
     __m128i r, c, keep;
@@ -167,7 +264,8 @@ int project_points_box(const PointsView& points, const GridShape& grid, std::spa
     cmin = min_epi32(cmin, _mm_or_si128(_mm_and_si128(keep, c), _mm_andnot_si128(keep, high)));
     cmax = max_epi32(cmax, _mm_or_si128(_mm_and_si128(keep, c), _mm_andnot_si128(keep, low)));
   }
-  r0 = horizontal_min(rmin), r1 = horizontal_max(rmax), c0 = horizontal_min(cmin), c1 = horizontal_max(cmax);
+  r0 = std::min(r0, horizontal_min(rmin)), r1 = std::max(r1, horizontal_max(rmax));
+  c0 = std::min(c0, horizontal_min(cmin)), c1 = std::max(c1, horizontal_max(cmax));
 #endif
   for (; i < n; ++i) {
     const int cell = points.range_m[i] > 0.0f ? grid.cell_of(points.x[i], points.y[i]) : -1;
@@ -177,7 +275,7 @@ int project_points_box(const PointsView& points, const GridShape& grid, std::spa
     r0 = std::min(r0, r), r1 = std::max(r1, r), c0 = std::min(c0, c), c1 = std::max(c1, c);
   }
   occupied = r1 < r0 ? CellBox{} : CellBox{r0, r1 + 1, c0, c1 + 1};
-  return scatter_points(points, pixel_cell, stats);
+  return inside + scatter_points(points, pixel_cell, stats, scattered);
 }
 
 void classify_cells(const CellStats& stats, float obstacle_spread_m, std::span<uint8_t> cell_state) noexcept {

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <span>
 
+#include "pipeline/stages/front_simd.h"
 #include "pipeline/stages/perception_buffers.h"
 
 namespace drivable::pipeline {
@@ -32,6 +33,10 @@ int project_points(const PointsView& points, const GridShape& grid, std::span<in
 // stats as project_points.
 int project_points_box(const PointsView& points, const GridShape& grid, std::span<int32_t> pixel_cell,
                        const CellStats& stats, const CellBox& clear, CellBox& occupied) noexcept;
+// project_points_box with the kernel `simd` (front_simd.h; the other one uses the best): every kernel gives the same
+// pixel_cell, stats and box bit for bit.
+int project_points_box(const PointsView& points, const GridShape& grid, std::span<int32_t> pixel_cell,
+                       const CellStats& stats, const CellBox& clear, CellBox& occupied, FrontSimd simd) noexcept;
 
 // Max-Min elevation map: a cell whose max - min height exceeds `obstacle_spread_m` is an obstacle cell, other cells
 // with points are ground cells, cells without points are unknown (CellState values).

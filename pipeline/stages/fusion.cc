@@ -61,6 +61,57 @@ int last_set(const uint8_t* row, int n) noexcept {
   return -1;
 }
 
+#if defined(__SSE2__)
+// Row and column indices of a grid this large fit the signed 16-bit lanes of _mm_madd_epi16.
+constexpr int kMaxVectorGrid = 32767;
+
+// The per-row constants of move_previous's transform (cos, sin, translation, 1 / cell, cos x, sin x).
+struct VectorRow {
+  float c, s, tx, ty, inv, cx, sx;
+};
+
+// move_previous's cells (r, first .. last) four at a time, each lane with the operations of the one-cell path in its
+// order (centre_y, the products and sums, floor by truncation corrected below zero); the source byte is read per
+// lane. Returns the first column not done.
+int move_row_sse2(std::span<const uint8_t> previous, const GridShape& grid, const VectorRow& k, int r, int first,
+                  int last, std::span<uint8_t> moved) noexcept {
+  const __m128 cell = _mm_set1_ps(grid.cell_m), half = _mm_set1_ps(0.5f);
+  const __m128 c = _mm_set1_ps(k.c), s = _mm_set1_ps(k.s), tx = _mm_set1_ps(k.tx), ty = _mm_set1_ps(k.ty);
+  const __m128 inv = _mm_set1_ps(k.inv), cx = _mm_set1_ps(k.cx), sx = _mm_set1_ps(k.sx);
+  const __m128i vehicle_row = _mm_set1_epi32(grid.vehicle_row), vehicle_col = _mm_set1_epi32(grid.vehicle_col);
+  const __m128i rows = _mm_set1_epi32(grid.rows), cols = _mm_set1_epi32(grid.cols), below = _mm_set1_epi32(-1);
+  const __m128i row_stride = _mm_set1_epi32(grid.cols | (1 << 16));  // pr * cols + pc * 1 in one madd
+  const __m128i lane = _mm_setr_epi32(0, 1, 2, 3);
+  const auto floor_int = [](__m128 v) noexcept {
+    const __m128i t = _mm_cvttps_epi32(v);
+    return _mm_add_epi32(t, _mm_castps_si128(_mm_cmpgt_ps(_mm_cvtepi32_ps(t), v)));  // t - 1 where t > v
+  };
+  alignas(16) std::array<int32_t, 4> source{};
+  alignas(16) std::array<int32_t, 4> inside{};
+  uint8_t* out = moved.data() + static_cast<std::size_t>(grid.index(r, 0));
+  int col = first;
+  for (; col + 3 <= last; col += 4) {
+    const __m128i cv = _mm_add_epi32(_mm_set1_epi32(col), lane);
+    const __m128 y = _mm_mul_ps(_mm_add_ps(_mm_cvtepi32_ps(_mm_sub_epi32(cv, vehicle_col)), half), cell);
+    const __m128 px = _mm_add_ps(_mm_sub_ps(cx, _mm_mul_ps(s, y)), tx);
+    const __m128 py = _mm_add_ps(_mm_add_ps(sx, _mm_mul_ps(c, y)), ty);
+    const __m128i pr = _mm_add_epi32(floor_int(_mm_mul_ps(px, inv)), vehicle_row);
+    const __m128i pc = _mm_add_epi32(floor_int(_mm_mul_ps(py, inv)), vehicle_col);
+    const __m128i ok = _mm_and_si128(_mm_and_si128(_mm_cmpgt_epi32(pr, below), _mm_cmpgt_epi32(rows, pr)),
+                                     _mm_and_si128(_mm_cmpgt_epi32(pc, below), _mm_cmpgt_epi32(cols, pc)));
+    // Inside the grid both fit 16 bits; outside the lane reads cell 0 and is masked.
+    const __m128i packed = _mm_and_si128(_mm_or_si128(pr, _mm_slli_epi32(pc, 16)), ok);
+    _mm_store_si128(reinterpret_cast<__m128i*>(source.data()), _mm_madd_epi16(packed, row_stride));
+    _mm_store_si128(reinterpret_cast<__m128i*>(inside.data()), ok);
+    for (std::size_t j = 0; j < 4; ++j) {
+      out[col + static_cast<int>(j)] =
+          static_cast<uint8_t>(previous[static_cast<std::size_t>(source[j])] & static_cast<uint8_t>(inside[j]));
+    }
+  }
+  return col;
+}
+#endif
+
 }  // namespace
 
 void move_previous(std::span<const uint8_t> previous, const GridShape& grid, const PlanarMotion& motion,
@@ -80,8 +131,10 @@ void move_previous(std::span<const uint8_t> previous, const GridShape& grid, con
     const int last = last_set(row, grid.cols);
     r0 = std::min(r0, r), r1 = std::max(r1, r), c0 = std::min(c0, first), c1 = std::max(c1, last);
   }
-  std::fill(moved.begin(), moved.end(), uint8_t{0});
-  if (r1 < 0) return;
+  if (r1 < 0) {
+    std::fill(moved.begin(), moved.end(), uint8_t{0});
+    return;
+  }
   const auto c = static_cast<float>(std::cos(motion.yaw)), s = static_cast<float>(std::sin(motion.yaw));
   const auto tx = static_cast<float>(motion.x), ty = static_cast<float>(motion.y);
   const float inv = 1.0f / grid.cell_m;
@@ -104,6 +157,9 @@ void move_previous(std::span<const uint8_t> previous, const GridShape& grid, con
     if (t0 > t1) std::swap(t0, t1);
     from = std::max(from, t0), to = std::min(to, t1);
   };
+#if defined(__SSE2__)
+  const bool vector_rows = grid.rows <= kMaxVectorGrid && grid.cols <= kMaxVectorGrid;
+#endif
   for (int r = 0; r < grid.rows; ++r) {
     const float x = grid.centre_x(r);
     const float cx = c * x, sx = s * x;  // the same products the per-cell expressions start with
@@ -114,10 +170,21 @@ void move_previous(std::span<const uint8_t> previous, const GridShape& grid, con
     double from = 0.0, to = grid.cols - 1;
     range(au, bu, lo_u, hi_u, from, to);
     range(av, bv, lo_v, hi_v, from, to);
-    if (from > to) continue;
+    // Cells outside [first, last] are 0: written once, not filled first and then overwritten.
+    uint8_t* row_out = moved.data() + static_cast<std::size_t>(grid.index(r, 0));
+    if (from > to) {
+      std::fill(row_out, row_out + grid.cols, uint8_t{0});
+      continue;
+    }
     const int first = std::max(0, static_cast<int>(std::floor(from)) - 2);
     const int last = std::min(grid.cols - 1, static_cast<int>(std::ceil(to)) + 2);
-    for (int col = first; col <= last; ++col) {
+    std::fill(row_out, row_out + first, uint8_t{0});
+    if (last + 1 < grid.cols) std::fill(row_out + last + 1, row_out + grid.cols, uint8_t{0});
+    int col = first;
+#if defined(__SSE2__)
+    if (vector_rows) col = move_row_sse2(previous, grid, VectorRow{c, s, tx, ty, inv, cx, sx}, r, first, last, moved);
+#endif
+    for (; col <= last; ++col) {
       const float y = grid.centre_y(col);
       const float px = cx - s * y + tx, py = sx + c * y + ty;
       const int pr = floor_int(px * inv) + grid.vehicle_row;
@@ -171,19 +238,59 @@ void bayes_decide(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std:
   };
   std::size_t c = 0;
 #if defined(__SSE2__)
-  // Most of the grid is outside M = M1 | M2 | M3 in large areas: sixteen such cells at a time are two stores.
-  const __m128i zero = _mm_setzero_si128();
+  // The code depends on (M1, M2, M3) alone: k = m1 | m2 << 1 | m3 << 2 gives code k | (m2 & m3) << 3. Per sixteen
+  // cells: byte masks of the eight combinations, the decision as their union over the k that say drivable, the
+  // probability by table, and the histogram as byte counters (summed every 255 blocks, before they could wrap).
+  std::array<uint8_t, 8> yes8{};
+  std::array<float, 8> probability8{};
+  std::array<int64_t, 8> seen8{};
+  for (std::size_t k = 1; k < 8; ++k) {
+    const std::size_t code = k | (((k >> 1) & (k >> 2) & 1u) << 3);
+    yes8[k] = yes_table[code];
+    probability8[k] = probability_table[code];
+  }
+  const __m128i zero = _mm_setzero_si128(), ones = _mm_set1_epi8(-1);
+  const __m128i bit0 = _mm_set1_epi8(1), bit1 = _mm_set1_epi8(2), bit2 = _mm_set1_epi8(4);
+  __m128i counter[8];  // std::array drops the vector type's attributes
+  for (__m128i& k : counter) k = zero;
+  int counted_blocks = 0;
+  const auto flush = [&]() noexcept {
+    for (std::size_t k = 1; k < 8; ++k) {
+      const __m128i sums = _mm_sad_epu8(counter[k], zero);  // two 64-bit sums of eight bytes each
+      seen8[k] += _mm_cvtsi128_si32(sums) + _mm_cvtsi128_si32(_mm_srli_si128(sums, 8));
+      counter[k] = zero;
+    }
+    counted_blocks = 0;
+  };
+  alignas(16) std::array<uint8_t, 16> k_of{};
   for (; c + 16 <= n; c += 16) {
-    const __m128i any = _mm_or_si128(_mm_or_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a1 + c)),
-                                                  _mm_loadu_si128(reinterpret_cast<const __m128i*>(a2 + c))),
-                                     _mm_loadu_si128(reinterpret_cast<const __m128i*>(a3 + c)));
-    if (_mm_movemask_epi8(_mm_cmpeq_epi8(any, zero)) == 0xFFFF) {
+    const __m128i not1 = _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a1 + c)), zero);
+    const __m128i not2 = _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a2 + c)), zero);
+    const __m128i not3 = _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a3 + c)), zero);
+    // Most of the grid is outside M = M1 | M2 | M3 in large areas: sixteen such cells at a time are two stores.
+    if (_mm_movemask_epi8(_mm_and_si128(_mm_and_si128(not1, not2), not3)) == 0xFFFF) {
       _mm_storeu_si128(reinterpret_cast<__m128i*>(out + c), zero);
       for (std::size_t k = 0; k < 16; k += 4) _mm_storeu_ps(prob + c + k, _mm_setzero_ps());
       continue;
     }
-    for (std::size_t k = c; k < c + 16; ++k) decide(k);
+    const __m128i set1 = _mm_xor_si128(not1, ones), set2 = _mm_xor_si128(not2, ones), set3 = _mm_xor_si128(not3, ones);
+    const __m128i low[4] = {_mm_and_si128(not1, not2), _mm_and_si128(set1, not2),
+                            _mm_and_si128(not1, set2), _mm_and_si128(set1, set2)};
+    __m128i yes = zero;
+    for (std::size_t k = 1; k < 8; ++k) {
+      const __m128i in_k = _mm_and_si128(low[k & 3u], (k & 4u) != 0 ? set3 : not3);
+      counter[k] = _mm_sub_epi8(counter[k], in_k);
+      if (yes8[k] != 0) yes = _mm_or_si128(yes, in_k);
+    }
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + c), _mm_and_si128(yes, bit0));
+    const __m128i k_bytes = _mm_or_si128(_mm_or_si128(_mm_and_si128(set1, bit0), _mm_and_si128(set2, bit1)),
+                                         _mm_and_si128(set3, bit2));
+    _mm_store_si128(reinterpret_cast<__m128i*>(k_of.data()), k_bytes);
+    for (std::size_t j = 0; j < 16; ++j) prob[c + j] = probability8[k_of[j]];
+    if (++counted_blocks == 255) flush();
   }
+  flush();
+  for (std::size_t k = 1; k < 8; ++k) seen[0][k | (((k >> 1) & (k >> 2) & 1u) << 3)] += seen8[k];
 #endif
   for (; c < n; ++c) decide(c);
   std::array<int64_t, 16> decided{}, undecided{};

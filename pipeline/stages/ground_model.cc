@@ -12,6 +12,8 @@
 #include <emmintrin.h>
 #endif
 
+#include "pipeline/stages/back_pixel_runs.h"
+
 namespace drivable::pipeline {
 namespace {
 
@@ -72,16 +74,18 @@ std::size_t init_reference_touched(const PointsView& points, std::span<const int
   std::size_t count = 0;
   const std::size_t n = pixel_cell.size();
   // As in init_reference: g holds the sum of the low points (in point order, so the same rounding) until the finish.
-  for (std::size_t i = 0; i < n; ++i) {
-    const int32_t cell = pixel_cell[i];
-    if (cell < 0) continue;
-    const auto c = static_cast<std::size_t>(cell);
-    if (cell_state[c] != static_cast<uint8_t>(CellState::kGround)) continue;
-    const float z = points.z[i];
-    if (z - cell_min_z[c] < params.low_band_m) {
-      if (low_count[c] == 0 && count < touched.size()) touched[count++] = cell;
-      g[c] += z;
-      saturating_increment(low_count[c]);
+  for (std::size_t i = 0; i < n;) {
+    // Runs without a cell are skipped sixteen pixels at a time.
+    for (i = next_mapped_pixel(pixel_cell.data(), i, n); i < n && pixel_cell[i] >= 0; ++i) {
+      const int32_t cell = pixel_cell[i];
+      const auto c = static_cast<std::size_t>(cell);
+      if (cell_state[c] != static_cast<uint8_t>(CellState::kGround)) continue;
+      const float z = points.z[i];
+      if (z - cell_min_z[c] < params.low_band_m) {
+        if (low_count[c] == 0 && count < touched.size()) touched[count++] = cell;
+        g[c] += z;
+        saturating_increment(low_count[c]);
+      }
     }
   }
   const float h = params.height_limit_m;

@@ -1,12 +1,16 @@
 #include "pipeline/stages/ground_refine.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+
+#include "pipeline/stages/back_pixel_runs.h"
+#include "pipeline/stages/overhead.h"
 
 namespace drivable::pipeline {
 namespace {
@@ -213,6 +217,61 @@ int label_and_refine_points_cleared(const PointsView& points, std::span<const in
                                        point_label, cell_ground_points, cell_obstacle_points);
 }
 
+int label_refine_discount_cleared(const PointsView& points, std::span<const int32_t> pixel_cell,
+                                  std::span<const float> g, int rows, int cols, std::span<const uint8_t> cell_state,
+                                  std::span<const float> cell_min_z, std::span<const float> cell_max_z,
+                                  const GroundModelParams& model, const GroundRefineParams& params, float clearance_m,
+                                  std::span<uint8_t> point_label, std::span<uint16_t> cell_ground_points,
+                                  std::span<uint16_t> cell_obstacle_points, std::span<FloorEntry> floor_cache,
+                                  uint32_t scan) noexcept {
+  const double inv_cols = 1.0 / static_cast<double>(std::max(cols, 1));
+  const int radius = params.floor_radius_cells;
+  const float h = model.height_limit_m;
+  const float max_rise_g = params.max_rise_m * 255.0f / h;
+  // A cell of 65535 points or more (where the two calls' counts may saturate) holds at least a third of them, more
+  // than 2^14, as ground, as counted obstacles or as taken-out obstacles: then some count reaches 2^14 (it sets bit 14
+  // or 15 of the OR of all counts on its way, before it could wrap) or the taken-out total does.
+  constexpr int kCountBits = 14;
+  constexpr auto kObstacleCell = static_cast<uint8_t>(CellState::kObstacle);
+  unsigned counts_seen = 0;
+  int ground = 0, taken = 0;
+  const std::size_t n = pixel_cell.size();
+  for (std::size_t i = 0; i < n;) {
+    const std::size_t mapped = next_mapped_pixel(pixel_cell.data(), i, n);
+    for (; i < mapped; ++i) point_label[i] = static_cast<uint8_t>(PointLabel::kNone);
+    for (; i < n && pixel_cell[i] >= 0; ++i) {
+      const auto c = static_cast<std::size_t>(pixel_cell[i]);
+      const float gv = g[c], z = points.z[i];
+      // label_and_refine_points_cleared's tests in its order, then discount_overhead_obstacles' for obstacle points.
+      const float model_z = height_from_g(gv, h);
+      bool is_ground = gv > 0.0f && std::fabs(model_z - z) < model.point_ground_m;
+      if (is_ground) {
+        const float floor = cached_floor(g, rows, cols, radius, inv_cols, c, floor_cache, scan);
+        is_ground = g_from_height(z, h) - floor <= max_rise_g;
+      }
+      if (is_ground && cell_state[c] == kObstacleCell && !(cell_max_z[c] - cell_min_z[c] <= params.tall_spread_m)) {
+        is_ground = z - cell_min_z[c] < model.low_band_m;
+      }
+      point_label[i] = is_ground ? kGround : kObstacle;
+      ground += is_ground ? 1 : 0;
+      // Below the saturation limit counting a point and taking it out again is not counting it.
+      if (!is_ground && gv > 0.0f && !(z - model_z <= clearance_m)) {
+        ++taken;
+        continue;
+      }
+      counts_seen |= ++(is_ground ? cell_ground_points[c] : cell_obstacle_points[c]);
+    }
+  }
+  if ((counts_seen >> kCountBits) == 0 && (taken >> kCountBits) == 0) return ground;
+  std::fill(cell_ground_points.begin(), cell_ground_points.end(), uint16_t{0});
+  std::fill(cell_obstacle_points.begin(), cell_obstacle_points.end(), uint16_t{0});
+  ground = label_and_refine_points_cleared(points, pixel_cell, g, rows, cols, cell_state, cell_min_z, cell_max_z,
+                                           model, params, point_label, cell_ground_points, cell_obstacle_points,
+                                           floor_cache, scan);
+  discount_overhead_obstacles(points, pixel_cell, g, model, clearance_m, point_label, cell_obstacle_points);
+  return ground;
+}
+
 int split_obstacle_cells(const PointsView& points, std::span<const int32_t> pixel_cell,
                          std::span<const uint8_t> cell_state, std::span<const float> cell_min_z,
                          std::span<const float> cell_max_z, const GroundModelParams& model,
@@ -239,19 +298,40 @@ int label_beyond_map(const PointsView& points, std::span<const int32_t> pixel_ce
   const auto ucols = static_cast<std::size_t>(cols);
   std::fill(columns.begin(), columns.begin() + static_cast<std::ptrdiff_t>(ucols), ColumnGround{});
   // Only points outside the map get a label, each from the ground below it in its column: a column is walked up to
-  // its last such point (a few hundred columns of a scan have one).
+  // its last such point (a few hundred columns of a scan have one), and only those columns are walked.
   int last_row = -1;
   for (int r = 0; r < rows; ++r) {
     const std::size_t row0 = static_cast<std::size_t>(r) * ucols;
-    for (std::size_t c = 0; c < ucols; ++c) {
-      const std::size_t i = row0 + c;
-      if (points.range_m[i] > 0.0f && pixel_cell[i] < 0) columns[c].last_outside = r, last_row = r;
+    const float* range = points.range_m.data() + row0;
+    const int32_t* cell = pixel_cell.data() + row0;
+    std::size_t c = 0;
+#if defined(__SSE2__)
+    // Four pixels per compare: most blocks hold no return outside the map.
+    const __m128 zero = _mm_setzero_ps();
+    const __m128i none = _mm_setzero_si128();
+    for (; c + 4 <= ucols; c += 4) {
+      const __m128 has_return = _mm_cmpgt_ps(_mm_loadu_ps(range + c), zero);
+      const __m128i off_map = _mm_cmplt_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(cell + c)), none);
+      auto bits = static_cast<unsigned>(_mm_movemask_ps(_mm_and_ps(has_return, _mm_castsi128_ps(off_map))));
+      if (bits == 0) continue;
+      last_row = r;
+      for (; bits != 0; bits &= bits - 1) columns[c + static_cast<std::size_t>(std::countr_zero(bits))].last_outside = r;
+    }
+#endif
+    for (; c < ucols; ++c) {
+      if (range[c] > 0.0f && cell[c] < 0) columns[c].last_outside = r, last_row = r;
     }
   }
-  // Row by row (the image's memory order), each column keeping the last two ground points met below.
+  std::size_t active = 0;
+  for (std::size_t c = 0; c < ucols; ++c) {
+    if (columns[c].last_outside >= 0) columns[active++].active = static_cast<int>(c);
+  }
+  // Row by row (the image's memory order) over those columns, each keeping the last two ground points met below;
+  // a column's walk depends on its own pixels only, so the labels are those of walking every column.
   for (int r = 0; r <= last_row; ++r) {
     const std::size_t row0 = static_cast<std::size_t>(r) * ucols;
-    for (std::size_t c = 0; c < ucols; ++c) {
+    for (std::size_t k = 0; k < active; ++k) {
+      const auto c = static_cast<std::size_t>(columns[k].active);
       const std::size_t i = row0 + c;
       if (r > columns[c].last_outside || !(points.range_m[i] > 0.0f)) continue;
       const bool inside = pixel_cell[i] >= 0;

@@ -75,6 +75,19 @@ int label_and_refine_points_cleared(const PointsView& points, std::span<const in
                                     std::span<uint16_t> cell_obstacle_points, std::span<FloorEntry> floor_cache,
                                     uint32_t scan) noexcept;
 
+// label_and_refine_points_cleared followed by discount_overhead_obstacles (overhead.h) with `clearance_m`, in one pass
+// over the points: an obstacle point more than clearance_m above the ground model of its cell (G > 0) keeps its
+// label but is not counted in cell_obstacle_points. The same labels and counts as the two calls, which it makes as
+// they are when some count or the number of points taken out reaches 2^14 (only then can a cell hold the 65535
+// points where their counts saturate). Returns the number of ground points.
+int label_refine_discount_cleared(const PointsView& points, std::span<const int32_t> pixel_cell,
+                                  std::span<const float> g, int rows, int cols, std::span<const uint8_t> cell_state,
+                                  std::span<const float> cell_min_z, std::span<const float> cell_max_z,
+                                  const GroundModelParams& model, const GroundRefineParams& params, float clearance_m,
+                                  std::span<uint8_t> point_label, std::span<uint16_t> cell_ground_points,
+                                  std::span<uint16_t> cell_obstacle_points, std::span<FloorEntry> floor_cache,
+                                  uint32_t scan) noexcept;
+
 // Points with a return but outside the elevation map (pixel_cell < 0, range > 0) get ground or obstacle: walking each
 // range-map column from the lowest beam up (rows by ascending elevation), such a point is ground when it lies within
 // model.point_ground_m + params.beyond_grade * run of the line through the last two ground points below it (run =
@@ -85,6 +98,7 @@ struct ColumnGround {
   float d1 = 0.0f, z1 = 0.0f, d2 = 0.0f, z2 = 0.0f;  // the last two ground points: horizontal distance, height
   int seen = 0;
   int last_outside = -1;  // the column's last row with a point outside the map: rows past it need no walk
+  int active = -1;        // entry k: the k-th column (ascending) with a point outside the map
 };
 int label_beyond_map(const PointsView& points, std::span<const int32_t> pixel_cell, int rows, int cols,
                      const GroundModelParams& model, const GroundRefineParams& params,

@@ -1,13 +1,18 @@
 #include "pipeline/stages/mount_estimator.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include <Eigen/Eigenvalues>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#endif
+#if defined(DRIVABLE_FRONT_AVX2)
+#include <immintrin.h>
 #endif
 
 #include "pipeline/stages/polar.h"
@@ -106,31 +111,167 @@ void plane_bins4(const float* px, const float* py, const float* range, float min
 }
 #endif
 
+#if defined(DRIVABLE_FRONT_AVX2)
+__attribute__((target("avx2"))) inline __m256 select8(__m256 mask, __m256 a, __m256 b) noexcept {
+  return _mm256_or_ps(_mm256_and_ps(mask, a), _mm256_andnot_ps(mask, b));
+}
+
+// plane_bins4 for eight points (the same operations lane by lane); returns the mask of the points kept (bit k for
+// point k), 0 when none is (then `out` is not written).
+__attribute__((target("avx2"))) unsigned plane_bins8(const float* px, const float* py, const float* range, float min2,
+                                                     float max2, float min_distance_m, float ring_m,
+                                                     int32_t* out) noexcept {
+  constexpr float kPi = std::numbers::pi_v<float>;
+  constexpr float kTwoPi = 2.0f * kPi;
+  const __m256 x = _mm256_loadu_ps(px), y = _mm256_loadu_ps(py), zero = _mm256_setzero_ps();
+  const __m256 r2 = _mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y));
+  const __m256 keep = _mm256_and_ps(_mm256_cmp_ps(_mm256_loadu_ps(range), zero, _CMP_GT_OQ),
+                                    _mm256_and_ps(_mm256_cmp_ps(r2, _mm256_set1_ps(min2), _CMP_GE_OQ),
+                                                  _mm256_cmp_ps(r2, _mm256_set1_ps(max2), _CMP_LT_OQ)));
+  const auto kept = static_cast<unsigned>(_mm256_movemask_ps(keep));
+  if (kept == 0) return 0;
+  const __m256 sign = _mm256_set1_ps(-0.0f);
+  const __m256 ax = _mm256_andnot_ps(sign, x), ay = _mm256_andnot_ps(sign, y);
+  const __m256 swap = _mm256_cmp_ps(ay, ax, _CMP_GT_OQ);
+  const __m256 z = _mm256_div_ps(select8(swap, ax, ay), select8(swap, ay, ax));
+  const __m256 poly = _mm256_mul_ps(_mm256_mul_ps(z, _mm256_sub_ps(z, _mm256_set1_ps(1.0f))),
+                                    _mm256_add_ps(_mm256_set1_ps(0.2447f), _mm256_mul_ps(_mm256_set1_ps(0.0663f), z)));
+  __m256 a = _mm256_sub_ps(_mm256_mul_ps(_mm256_set1_ps(kPi / 4.0f), z), poly);
+  a = select8(swap, _mm256_sub_ps(_mm256_set1_ps(kPi / 2.0f), a), a);
+  a = select8(_mm256_cmp_ps(x, zero, _CMP_LT_OQ), _mm256_sub_ps(_mm256_set1_ps(kPi), a), a);
+  a = select8(_mm256_cmp_ps(y, zero, _CMP_LT_OQ), _mm256_xor_ps(a, sign), a);
+  a = _mm256_andnot_ps(_mm256_and_ps(_mm256_cmp_ps(ax, zero, _CMP_EQ_OQ), _mm256_cmp_ps(ay, zero, _CMP_EQ_OQ)), a);
+  a = select8(_mm256_cmp_ps(a, zero, _CMP_LT_OQ), _mm256_add_ps(a, _mm256_set1_ps(kTwoPi)), a);
+  const __m256i sector = _mm256_min_epi32(
+      _mm256_cvttps_epi32(_mm256_mul_ps(a, _mm256_set1_ps(static_cast<float>(kPlaneSectors) / kTwoPi))),
+      _mm256_set1_epi32(kPlaneSectors - 1));
+  const __m256i ring = _mm256_min_epi32(
+      _mm256_cvttps_epi32(
+          _mm256_div_ps(_mm256_sub_ps(_mm256_sqrt_ps(r2), _mm256_set1_ps(min_distance_m)), _mm256_set1_ps(ring_m))),
+      _mm256_set1_epi32(kPlaneRings - 1));
+  const __m256i bin = _mm256_add_epi32(_mm256_mullo_epi32(sector, _mm256_set1_epi32(kPlaneRings)), ring);
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out), bin);
+  return kept;
+}
+
+// Of the points `kept` (bit k: point k, bin bins[k], height pz[k]), those that may become their bin's candidate:
+// not at or above the bin's lowest height so far (`best_z`, NaN for an empty bin). The heights only fall while the
+// eight are offered, so a point dropped here would be dropped by the offer too.
+__attribute__((target("avx2"))) unsigned may_lower8(const float* pz, const int32_t* bins, unsigned kept,
+                                                    const float* best_z) noexcept {
+  const __m256i lanes = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  const __m256i mask = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(static_cast<int>(kept)), lanes), lanes);
+  const __m256 nan = _mm256_set1_ps(std::numeric_limits<float>::quiet_NaN());
+  const __m256 best = _mm256_mask_i32gather_ps(nan, best_z, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bins)),
+                                               _mm256_castsi256_ps(mask), 4);
+  const __m256 at_or_above = _mm256_cmp_ps(_mm256_loadu_ps(pz), best, _CMP_GE_OQ);
+  const auto not_lower = static_cast<unsigned>(_mm256_movemask_ps(at_or_above));
+  return kept & ~not_lower;
+}
+#endif
+
+// vote_ground_plane's height bins of one tilt: bins[k] = (int)((h - min_h) / bin_h) for h = -(n . p_k) when
+// h >= min_h and the bin is in [0, bins_h), else -1; the vector kernels do the scalar operations lane by lane.
+struct VoteBins {
+  float min_h, bin_h;
+  int bins_h;
+};
+
+void height_bins_scalar(const float* cx, const float* cy, const float* cz, std::size_t k, std::size_t n, float nx,
+                        float ny, float nz, const VoteBins& v, int32_t* bins) noexcept {
+  for (; k < n; ++k) {
+    const float h = -(nx * cx[k] + ny * cy[k] + nz * cz[k]);
+    const int b = static_cast<int>((h - v.min_h) / v.bin_h);
+    bins[k] = h >= v.min_h && b >= 0 && b < v.bins_h ? b : -1;
+  }
+}
+
+#if defined(__SSE2__)
+std::size_t height_bins_sse2(const float* cx, const float* cy, const float* cz, std::size_t k, std::size_t n, float nx,
+                             float ny, float nz, const VoteBins& v, int32_t* bins) noexcept {
+  const __m128 vx = _mm_set1_ps(nx), vy = _mm_set1_ps(ny), vz = _mm_set1_ps(nz), sign = _mm_set1_ps(-0.0f);
+  const __m128 min_h = _mm_set1_ps(v.min_h), bin_h = _mm_set1_ps(v.bin_h);
+  const __m128i minus_one = _mm_set1_epi32(-1), bins_h = _mm_set1_epi32(v.bins_h);
+  for (; k + 4 <= n; k += 4) {
+    const __m128 xy = _mm_add_ps(_mm_mul_ps(vx, _mm_loadu_ps(cx + k)), _mm_mul_ps(vy, _mm_loadu_ps(cy + k)));
+    const __m128 dot = _mm_add_ps(xy, _mm_mul_ps(vz, _mm_loadu_ps(cz + k)));
+    const __m128 h = _mm_xor_ps(dot, sign);
+    const __m128i b = _mm_cvttps_epi32(_mm_div_ps(_mm_sub_ps(h, min_h), bin_h));
+    const __m128i ok = _mm_and_si128(_mm_castps_si128(_mm_cmpge_ps(h, min_h)),
+                                     _mm_and_si128(_mm_cmpgt_epi32(b, minus_one), _mm_cmplt_epi32(b, bins_h)));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(bins + k),
+                     _mm_or_si128(_mm_and_si128(ok, b), _mm_andnot_si128(ok, minus_one)));
+  }
+  return k;
+}
+#endif
+
+#if defined(DRIVABLE_FRONT_AVX2)
+__attribute__((target("avx2"))) std::size_t height_bins_avx2(const float* cx, const float* cy, const float* cz,
+                                                              std::size_t k, std::size_t n, float nx, float ny,
+                                                              float nz, const VoteBins& v, int32_t* bins) noexcept {
+  const __m256 vx = _mm256_set1_ps(nx), vy = _mm256_set1_ps(ny), vz = _mm256_set1_ps(nz);
+  const __m256 sign = _mm256_set1_ps(-0.0f), min_h = _mm256_set1_ps(v.min_h), bin_h = _mm256_set1_ps(v.bin_h);
+  const __m256i minus_one = _mm256_set1_epi32(-1), bins_h = _mm256_set1_epi32(v.bins_h);
+  for (; k + 8 <= n; k += 8) {
+    const __m256 xy =
+        _mm256_add_ps(_mm256_mul_ps(vx, _mm256_loadu_ps(cx + k)), _mm256_mul_ps(vy, _mm256_loadu_ps(cy + k)));
+    const __m256 dot = _mm256_add_ps(xy, _mm256_mul_ps(vz, _mm256_loadu_ps(cz + k)));
+    const __m256 h = _mm256_xor_ps(dot, sign);
+    const __m256i b = _mm256_cvttps_epi32(_mm256_div_ps(_mm256_sub_ps(h, min_h), bin_h));
+    const __m256i in_bins = _mm256_and_si256(_mm256_cmpgt_epi32(b, minus_one), _mm256_cmpgt_epi32(bins_h, b));
+    const __m256i ok = _mm256_and_si256(_mm256_castps_si256(_mm256_cmp_ps(h, min_h, _CMP_GE_OQ)), in_bins);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(bins + k), _mm256_blendv_epi8(minus_one, b, ok));
+  }
+  return k;
+}
+#endif
+
+void height_bins(const float* cx, const float* cy, const float* cz, std::size_t n, float nx, float ny, float nz,
+                 const VoteBins& v, int32_t* bins, FrontSimd simd) noexcept {
+  std::size_t k = 0;
+#if defined(DRIVABLE_FRONT_AVX2)
+  if (simd == FrontSimd::kAvx2 && front_avx2_available()) k = height_bins_avx2(cx, cy, cz, k, n, nx, ny, nz, v, bins);
+#else
+  (void)simd;
+#endif
+#if defined(__SSE2__)
+  k = height_bins_sse2(cx, cy, cz, k, n, nx, ny, nz, v, bins);
+#endif
+  height_bins_scalar(cx, cy, cz, k, n, nx, ny, nz, v, bins);
+}
+
 }  // namespace
 
 PlaneFit vote_ground_plane(const PointsView& points, std::span<const int32_t> candidates, float max_tilt_deg) noexcept {
+  return vote_ground_plane(points, candidates, max_tilt_deg, front_simd_best());
+}
+
+PlaneFit vote_ground_plane(const PointsView& points, std::span<const int32_t> candidates, float max_tilt_deg,
+                           FrontSimd simd) noexcept {
   constexpr float kMinH = 0.2f, kMaxH = 4.0f, kBinH = 0.04f;
   constexpr int kBinsH = static_cast<int>((kMaxH - kMinH) / kBinH);
   std::array<float, kBinsH> hist{};
-  std::array<float, 4 * kPlaneBins> c{};  // x, y, z, weight of each candidate
+  // x, y, z and weight of each candidate, one array each (the height bins are computed several at a time).
+  std::array<float, kPlaneBins> cx{}, cy{}, cz{}, cw{};
+  std::array<int32_t, kPlaneBins> bins{};
   std::size_t n = 0;
   for (int32_t idx : candidates) {
     if (idx < 0 || n >= kPlaneBins) continue;
     const auto i = static_cast<std::size_t>(idx);
-    c[4 * n] = points.x[i], c[4 * n + 1] = points.y[i], c[4 * n + 2] = points.z[i];
-    c[4 * n + 3] = 1.0f / std::max(1.0f, std::hypot(points.x[i], points.y[i]));
+    cx[n] = points.x[i], cy[n] = points.y[i], cz[n] = points.z[i];
+    cw[n] = 1.0f / std::max(1.0f, std::hypot(points.x[i], points.y[i]));
     ++n;
   }
   PlaneFit out;
   if (n < 3) return out;
-  // Votes of one tilt: fills hist, returns the best 3-bin window weight and its centre bin.
+  // Votes of one tilt: fills hist (in candidate order), returns the best 3-bin window weight and its centre bin.
   const auto vote = [&](float roll, float pitch, int& best_bin) {
     const float nx = -std::sin(pitch), ny = std::sin(roll) * std::cos(pitch), nz = std::cos(roll) * std::cos(pitch);
     hist.fill(0.0f);
+    height_bins(cx.data(), cy.data(), cz.data(), n, nx, ny, nz, VoteBins{kMinH, kBinH, kBinsH}, bins.data(), simd);
     for (std::size_t k = 0; k < n; ++k) {
-      const float h = -(nx * c[4 * k] + ny * c[4 * k + 1] + nz * c[4 * k + 2]);
-      const int b = static_cast<int>((h - kMinH) / kBinH);
-      if (h >= kMinH && b >= 0 && b < kBinsH) hist[static_cast<std::size_t>(b)] += c[4 * k + 3];
+      if (bins[k] >= 0) hist[static_cast<std::size_t>(bins[k])] += cw[k];
     }
     float best = 0.0f;
     best_bin = -1;
@@ -176,6 +317,11 @@ PlaneFit vote_ground_plane(const PointsView& points, std::span<const int32_t> ca
 
 PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params,
                           std::span<int32_t, kPlaneBins> bin_best) noexcept {
+  return fit_ground_plane(points, params, bin_best, front_simd_best());
+}
+
+PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params,
+                          std::span<int32_t, kPlaneBins> bin_best, FrontSimd simd) noexcept {
   std::fill(bin_best.begin(), bin_best.end(), -1);
   const float ring_m = (params.max_distance_m - params.min_distance_m) / static_cast<float>(kPlaneRings);
   const float min2 = params.min_distance_m * params.min_distance_m;
@@ -183,6 +329,7 @@ PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params
   // The height of each bin's lowest return so far, beside its index: the comparison then needs no load through
   // the index (a dependent load per point on this pass).
   std::array<float, kPlaneBins> best_z;
+  best_z.fill(std::numeric_limits<float>::quiet_NaN());  // empty bins, for may_lower8
   const std::size_t n = points.size();
   const auto offer = [&](std::size_t b, std::size_t i) noexcept {
     const float z = points.z[i];
@@ -192,6 +339,23 @@ PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params
     }
   };
   std::size_t i = 0;
+#if defined(DRIVABLE_FRONT_AVX2)
+  if (simd == FrontSimd::kAvx2 && front_avx2_available()) {
+    for (; i + 8 <= n; i += 8) {
+      alignas(32) std::array<int32_t, 8> bins;
+      // The kept points in index order, as the scalar loop offers them.
+      unsigned kept = plane_bins8(points.x.data() + i, points.y.data() + i, points.range_m.data() + i, min2, max2,
+                                  params.min_distance_m, ring_m, bins.data());
+      if (kept == 0) continue;
+      for (kept = may_lower8(points.z.data() + i, bins.data(), kept, best_z.data()); kept != 0; kept &= kept - 1) {
+        const auto k = static_cast<std::size_t>(std::countr_zero(kept));
+        offer(static_cast<std::size_t>(bins[k]), i + k);
+      }
+    }
+  }
+#else
+  (void)simd;
+#endif
 #if defined(__SSE2__)
   for (; i + 4 <= n; i += 4) {
     alignas(16) std::array<int32_t, 4> bins;
@@ -227,7 +391,7 @@ PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params
   }
   PlaneFit fit;
   if (params.search_tilt_deg > 0.0f) {
-    fit = vote_ground_plane(points, bin_best, params.search_tilt_deg);
+    fit = vote_ground_plane(points, bin_best, params.search_tilt_deg, simd);
     constexpr std::array<float, 2> kVoteBands{0.12f, 0.08f};
     for (float band : kVoteBands) {
       if (!fit.valid) break;
@@ -274,10 +438,50 @@ std::array<float, 9> level_rotation(const MountEstimate& mount) noexcept {
           static_cast<float>(-sp), static_cast<float>(cp * sr), static_cast<float>(cp * cr)};
 }
 
+#if defined(DRIVABLE_FRONT_AVX2)
+namespace {
+
+// level_points' vector loop eight points at a time from point i; returns the first point not done.
+__attribute__((target("avx2"))) std::size_t level_points_avx2(const PointsView& points, const std::array<float, 9>& m,
+                                                               float height_m, std::span<float> x, std::span<float> y,
+                                                               std::span<float> z, std::size_t i) noexcept {
+  const std::size_t n = points.size();
+  __m256 r[9];
+  for (std::size_t k = 0; k < 9; ++k) r[k] = _mm256_set1_ps(m[k]);
+  const __m256 h = _mm256_set1_ps(height_m);
+  for (; i + 8 <= n; i += 8) {
+    const __m256 px = _mm256_loadu_ps(points.x.data() + i), py = _mm256_loadu_ps(points.y.data() + i);
+    const __m256 pz = _mm256_loadu_ps(points.z.data() + i);
+    const __m256 lx = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(r[0], px), _mm256_mul_ps(r[1], py)),
+                                    _mm256_mul_ps(r[2], pz));
+    const __m256 ly = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(r[3], px), _mm256_mul_ps(r[4], py)),
+                                    _mm256_mul_ps(r[5], pz));
+    const __m256 lz = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(r[6], px), _mm256_mul_ps(r[7], py)),
+                                    _mm256_mul_ps(r[8], pz));
+    _mm256_storeu_ps(x.data() + i, lx);
+    _mm256_storeu_ps(y.data() + i, ly);
+    _mm256_storeu_ps(z.data() + i, _mm256_add_ps(lz, h));
+  }
+  return i;
+}
+
+}  // namespace
+#endif
+
 void level_points(const PointsView& points, const std::array<float, 9>& m, float height_m, std::span<float> x,
                   std::span<float> y, std::span<float> z) noexcept {
+  level_points(points, m, height_m, x, y, z, front_simd_best());
+}
+
+void level_points(const PointsView& points, const std::array<float, 9>& m, float height_m, std::span<float> x,
+                  std::span<float> y, std::span<float> z, FrontSimd simd) noexcept {
   const std::size_t n = points.size();
   std::size_t i = 0;
+#if defined(DRIVABLE_FRONT_AVX2)
+  if (simd == FrontSimd::kAvx2 && front_avx2_available()) i = level_points_avx2(points, m, height_m, x, y, z, i);
+#else
+  (void)simd;
+#endif
 #if defined(__SSE2__)
   // Four points at a time by hand (the compiler leaves this loop scalar), with the scalar operation order.
   const auto splat = [](float v) noexcept { return _mm_set1_ps(v); };

@@ -9,6 +9,7 @@
 #include <span>
 
 #include "pipeline/stages/elevation_map.h"
+#include "pipeline/stages/front_simd.h"
 
 namespace drivable::pipeline {
 
@@ -42,6 +43,10 @@ inline constexpr int kPlaneBins = kPlaneSectors * kPlaneRings;
 // an empty bin. A point whose horizontal distance is NaN is no candidate.
 PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params,
                           std::span<int32_t, kPlaneBins> bin_best) noexcept;
+// fit_ground_plane with the kernel `simd` for the candidate bins (front_simd.h; the other one uses the best): every
+// kernel gives the same bins, candidates and plane bit for bit.
+PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params,
+                          std::span<int32_t, kPlaneBins> bin_best, FrontSimd simd) noexcept;
 
 // Robust start of the fit (extension E13, docs/perception.md): for every tilt (roll, pitch) on a grid up to
 // `max_tilt_deg` (2-degree steps, then 0.5-degree steps around the best), the candidates vote for the sensor height
@@ -52,6 +57,9 @@ PlaneFit fit_ground_plane(const PointsView& points, const PlaneFitParams& params
 // candidates. `candidates` are indices into `points` (-1 = none), e.g. the bins of fit_ground_plane.
 inline constexpr float kLowerPlaneShare = 0.5f;
 PlaneFit vote_ground_plane(const PointsView& points, std::span<const int32_t> candidates, float max_tilt_deg) noexcept;
+// vote_ground_plane with the kernel `simd` for the height bins (front_simd.h): the same plane bit for bit.
+PlaneFit vote_ground_plane(const PointsView& points, std::span<const int32_t> candidates, float max_tilt_deg,
+                           FrontSimd simd) noexcept;
 
 // Height, roll and pitch of the sensor over a plane fitted in the sensor frame (config::Pose convention: the
 // sensor-to-level rotation is Ry(pitch) * Rx(roll)).
@@ -63,6 +71,9 @@ std::array<float, 9> level_rotation(const MountEstimate& mount) noexcept;
 // p_level = R p + (0, 0, height): the ground plane becomes z = 0. Pixels without a return are copied as they are.
 void level_points(const PointsView& points, const std::array<float, 9>& rotation, float height_m,
                   std::span<float> x, std::span<float> y, std::span<float> z) noexcept;
+// level_points with the kernel `simd` (front_simd.h): the same coordinates bit for bit.
+void level_points(const PointsView& points, const std::array<float, 9>& rotation, float height_m,
+                  std::span<float> x, std::span<float> y, std::span<float> z, FrontSimd simd) noexcept;
 
 // Tolerances of the configured-pose check: ground height at the vehicle origin and ground tilt.
 struct MountCheckParams {

@@ -4,6 +4,8 @@
 #include <bit>
 #include <limits>
 
+#include "pipeline/stages/back_pixel_runs.h"
+
 namespace drivable::pipeline {
 namespace {
 
@@ -19,6 +21,25 @@ void block_floor(std::span<const float> block_min, int brows, int bcols, std::sp
       floor[static_cast<std::size_t>(br) * ucols + static_cast<std::size_t>(bc)] = m;
     }
 }
+
+// block_floor for the blocks of rows [br0, br1) and columns [bc0, bc1) only (the same values there; the rest of
+// `floor` is left alone).
+void block_floor_range(std::span<const float> block_min, int brows, int bcols, int br0, int br1, int bc0, int bc1,
+                       std::span<float> floor) noexcept {
+  const auto ucols = static_cast<std::size_t>(bcols);
+  for (int br = br0; br < br1; ++br)
+    for (int bc = bc0; bc < bc1; ++bc) {
+      float m = std::numeric_limits<float>::infinity();
+      for (int rr = std::max(0, br - 1); rr <= std::min(brows - 1, br + 1); ++rr)
+        for (int cc = std::max(0, bc - 1); cc <= std::min(bcols - 1, bc + 1); ++cc)
+          m = std::min(m, block_min[static_cast<std::size_t>(rr) * ucols + static_cast<std::size_t>(cc)]);
+      floor[static_cast<std::size_t>(br) * ucols + static_cast<std::size_t>(bc)] = m;
+    }
+}
+
+// Marks of drop_and_clip_overhead's `tall` scratch.
+constexpr uint8_t kTallCell = 1;     // max - min above the clearance: the spread is clipped
+constexpr uint8_t kDroppedCell = 2;  // dropped by the E9 test
 
 }  // namespace
 
@@ -79,9 +100,12 @@ OverheadResult drop_and_clip_overhead(const GridShape& grid, const CellBox& box,
     }
   }
   const std::span<float> floor = block_min.subspan(nblocks, nblocks);
-  block_floor(block_min.first(nblocks), brows, bcols, floor);
-  // Per cell: dropped (drop_overhead_cells' test), else tall (some point may be above min + clearance).
-  bool tall_cells = false;
+  // Only the blocks of the box are read below; outside it every block minimum is +inf.
+  block_floor_range(block_min.first(nblocks), brows, bcols, box.row0 >> kShift, ((box.row1 - 1) >> kShift) + 1,
+                    box.col0 >> kShift, ((box.col1 - 1) >> kShift) + 1, floor);
+  // Per cell: dropped (drop_overhead_cells' test), else tall (some point may be above min + clearance). The marked
+  // cells lie in [lo, hi] (flat indices), which the pass over the points tests first.
+  int lo = std::numeric_limits<int>::max(), hi = -1;
   for (int r = box.row0; r < box.row1; ++r) {
     const float* floors = floor.data() + static_cast<std::size_t>(r >> kShift) * static_cast<std::size_t>(bcols);
     for (int c = box.col0; c < box.col1; ++c) {
@@ -92,32 +116,39 @@ OverheadResult drop_and_clip_overhead(const GridShape& grid, const CellBox& box,
         stats.min_z[cell] = kInf;
         stats.max_z[cell] = -kInf;
         stats.points[cell] = 0;
+        tall[cell] = kDroppedCell;
       } else if (stats.max_z[cell] - stats.min_z[cell] > clearance_m) {
-        tall[cell] = 1;
+        tall[cell] = kTallCell;
         stats.max_z[cell] = stats.min_z[cell];
-        tall_cells = true;
+      } else {
+        continue;
       }
+      lo = std::min(lo, static_cast<int>(cell)), hi = std::max(hi, static_cast<int>(cell));
     }
   }
-  if (result.dropped_cells == 0 && !tall_cells) return result;
-  // Every point's cell had points: a cell without any now was dropped.
+  if (hi < 0) return result;
+  // Every point's cell had points: the points of a dropped cell leave the map, those of a tall cell set its max.
+  const auto span = static_cast<uint32_t>(hi - lo);
   const std::size_t n = pixel_cell.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (pixel_cell[i] < 0) continue;
-    const auto c = static_cast<std::size_t>(pixel_cell[i]);
-    if (stats.points[c] == 0) {
-      pixel_cell[i] = -1;
-      continue;
+  for (std::size_t i = 0; i < n;) {
+    // Runs without a cell are skipped sixteen pixels at a time. A dropped cell's pixel becomes -1 after its test.
+    for (i = next_mapped_pixel(pixel_cell.data(), i, n); i < n && pixel_cell[i] >= 0; ++i) {
+      const int32_t cell = pixel_cell[i];
+      const auto c = static_cast<std::size_t>(cell);
+      if (static_cast<uint32_t>(cell - lo) > span || tall[c] == 0) continue;
+      if (tall[c] == kDroppedCell) {
+        pixel_cell[i] = -1;
+        continue;
+      }
+      const float z = points.z[i];
+      if (z - stats.min_z[c] > clearance_m) {
+        ++result.overhead_points;
+        continue;
+      }
+      stats.max_z[c] = std::max(stats.max_z[c], z);
     }
-    if (!tall[c]) continue;
-    const float z = points.z[i];
-    if (z - stats.min_z[c] > clearance_m) {
-      ++result.overhead_points;
-      continue;
-    }
-    stats.max_z[c] = std::max(stats.max_z[c], z);
   }
-  if (tall_cells) fill_box_except(tall, grid, box, CellBox{}, uint8_t{0});
+  fill_box_except(tall, grid, box, CellBox{}, uint8_t{0});
   return result;
 }
 

@@ -225,11 +225,9 @@ void GroundStage::process(Frame& frame) noexcept {
   const CellBox old_counts = b.count_box_known ? b.count_box : CellBox::whole(grid_);
   fill_box_except(std::span<uint16_t>(b.cell_ground_points), grid_, old_counts, CellBox{}, uint16_t{0});
   fill_box_except(std::span<uint16_t>(b.cell_obstacle_points), grid_, old_counts, CellBox{}, uint16_t{0});
-  label_and_refine_points_cleared(points, pixel_cell, b.ground_g, grid_.rows, grid_.cols, b.cell_state, b.cell_min_z,
-                                  b.cell_max_z, params_, refine_, labels, b.cell_ground_points,
-                                  b.cell_obstacle_points, floor_cache_, scan_);
-  discount_overhead_obstacles(points, pixel_cell, b.ground_g, params_, overhead_clearance_m_, labels,
-                              b.cell_obstacle_points);
+  label_refine_discount_cleared(points, pixel_cell, b.ground_g, grid_.rows, grid_.cols, b.cell_state, b.cell_min_z,
+                                b.cell_max_z, params_, refine_, overhead_clearance_m_, labels, b.cell_ground_points,
+                                b.cell_obstacle_points, floor_cache_, scan_);
   if (columns_.size() >= static_cast<std::size_t>(std::max(b.image_cols, 0))) {  // else not the configured image
     label_beyond_map(points, pixel_cell, b.image_rows, b.image_cols, params_, refine_, labels, columns_);
   }
