@@ -1,9 +1,16 @@
 #include "drivers/common/scan_assembler.h"
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <limits>
 #include <numeric>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace drivable::drivers {
 namespace {
@@ -87,6 +94,10 @@ ScanAssembler::ScanAssembler(const ImageGeometry& geometry, const AssemblerOptio
     transform_ = true;
     rotation_matrix_ = options_.sensor_to_vehicle->linear();
     translation_ = options_.sensor_to_vehicle->translation();
+    for (int row = 0; row < 3; ++row) {
+      for (int c = 0; c < 3; ++c) tf_.m[static_cast<std::size_t>(3 * row + c)] = rotation_matrix_(row, c);
+      tf_.t[static_cast<std::size_t>(row)] = translation_(row);
+    }
   }
   groups_per_packet_ = std::max(1, options_.groups_per_packet);
   for (std::size_t i = 0; i < open_.size(); ++i) {
@@ -298,7 +309,9 @@ void ScanAssembler::begin_group(float azimuth_deg, int64_t time_ns) noexcept {
   ++s->groups;
 }
 
-// Inlined into both add() overloads; the per-return path of the whole driver layer.
+// The per-return path of the driver layer (every add() of Returns; the lanes path below handles most Velodyne
+// groups without it).
+template <bool kTransform>
 [[gnu::always_inline]] inline void ScanAssembler::add_one(const Return& r) noexcept {
   if (!group_valid_) {
     ++counters_.returns_late;
@@ -345,29 +358,15 @@ void ScanAssembler::begin_group(float azimuth_deg, int64_t time_ns) noexcept {
   const int col = std::min(static_cast<int>(fcol + 1e-3f), px.cols - 1);
   int idx = r.layer * px.layer_stride + row * px.cols + col;
   if (px.range[idx] > 0.0f) {
-    // Two groups in one column: the step is close to the column width, and 0.01-degree azimuths plus
-    // interpolation make the spacing jitter. A return in the far half of its column takes the free neighbour on
-    // that side, so no pixel moves more than half a column from its azimuth and a sustained excess cannot shift
-    // the columns that follow (docs/drivers.md). Otherwise the first return stays.
-    const float pos = fcol - static_cast<float>(col);
-    int alt = -1;
-    if (pos >= 0.5f && col + 1 < px.cols) {
-      alt = idx + 1;
-    } else if (pos < 0.5f && col > 0) {
-      alt = idx - 1;
-    }
-    if (alt < 0 || px.range[alt] > 0.0f) {
+    idx = free_neighbour(px, idx, fcol, col);
+    if (idx < 0) {
       ++counters_.pixel_collisions;
       return;
     }
-    idx = alt;
   }
   px.range[idx] = r.range_m;
-  if (transform_) {
-    const Eigen::Vector3f p = rotation_matrix_ * Eigen::Vector3f(r.x, r.y, r.z) + translation_;
-    px.x[idx] = p.x();
-    px.y[idx] = p.y();
-    px.z[idx] = p.z();
+  if constexpr (kTransform) {
+    tf_.apply(r.x, r.y, r.z, px.x[idx], px.y[idx], px.z[idx]);
   } else {
     px.x[idx] = r.x;
     px.y[idx] = r.y;
@@ -377,37 +376,231 @@ void ScanAssembler::begin_group(float azimuth_deg, int64_t time_ns) noexcept {
   px.intensity[idx] = r.intensity;
   px.return_index[idx] = r.return_index;
   ++s->scan->points;
+  store_time(*s, px, idx, r.time_ns);
+}
 
-  const int64_t t = r.time_ns;
-  if (!s->have_time) {
-    s->have_time = true;
-    s->base_time_ns = s->min_time_ns = s->max_time_ns = t;
+// Two groups in one column: the step is close to the column width, and 0.01-degree azimuths plus interpolation
+// make the spacing jitter. A return in the far half of its column takes the free neighbour on that side, so no
+// pixel moves more than half a column from its azimuth and a sustained excess cannot shift the columns that follow
+// (docs/drivers.md). Otherwise the first return stays (-1).
+[[gnu::always_inline]] inline int ScanAssembler::free_neighbour(const Pixels& px, int idx, float fcol, int col) noexcept {
+  const float pos = fcol - static_cast<float>(col);
+  int alt = -1;
+  if (pos >= 0.5f && col + 1 < px.cols) {
+    alt = idx + 1;
+  } else if (pos < 0.5f && col > 0) {
+    alt = idx - 1;
   }
-  if (t >= s->base_time_ns) {
-    uint64_t off = static_cast<uint64_t>(t - s->base_time_ns);
+  if (alt < 0 || px.range[alt] > 0.0f) return -1;
+  return alt;
+}
+
+[[gnu::always_inline]] inline void ScanAssembler::store_time(OpenScan& s, const Pixels& px, int idx, int64_t t) noexcept {
+  if (!s.have_time) {
+    s.have_time = true;
+    s.base_time_ns = s.min_time_ns = s.max_time_ns = t;
+  }
+  if (t >= s.base_time_ns) {
+    uint64_t off = static_cast<uint64_t>(t - s.base_time_ns);
     if (off > std::numeric_limits<uint32_t>::max()) {
       off = std::numeric_limits<uint32_t>::max();
       ++counters_.time_offset_clamped;
     }
     px.time[idx] = static_cast<uint32_t>(off);
-    if (t > s->max_time_ns) s->max_time_ns = t;
+    if (t > s.max_time_ns) s.max_time_ns = t;
   } else {
     // Earlier than the first return stored (a laser with a large offset fired before the cut, or an
     // out-of-order packet): remembered and fixed up once at publish.
     px.time[idx] = 0;
-    if (s->early_count < kMaxEarlyReturns) {
-      early_[static_cast<std::size_t>(slot_of(*s))][s->early_count++] = EarlyReturn{idx, t};
+    if (s.early_count < kMaxEarlyReturns) {
+      early_[static_cast<std::size_t>(slot_of(s))][s.early_count++] = EarlyReturn{idx, t};
     } else {
       ++counters_.time_offset_clamped;
     }
-    if (t < s->min_time_ns) s->min_time_ns = t;
+    if (t < s.min_time_ns) s.min_time_ns = t;
   }
 }
 
-void ScanAssembler::add(const Return& r) noexcept { add_one(r); }
+void ScanAssembler::add(const Return& r) noexcept {
+  if (transform_) {
+    add_one<true>(r);
+  } else {
+    add_one<false>(r);
+  }
+}
 
 void ScanAssembler::add(std::span<const Return> returns) noexcept {
-  for (const Return& r : returns) add_one(r);
+  if (transform_) {
+    for (const Return& r : returns) add_one<true>(r);
+  } else {
+    for (const Return& r : returns) add_one<false>(r);
+  }
+}
+
+// The lanes path. Where every wrap of add_one is the identity (0 <= az < 360, 0 <= az - cut < 360,
+// -180 < az - cut - phase <= 180, 0 <= u < 360) u is phase + (az - cut - phase), the stored azimuth is az, and
+// the rotation is the group's; those are checked four lanes at a time, then the kept lanes are stored in order
+// exactly as add_one stores them.
+template <bool kTransform>
+bool ScanAssembler::add_lanes_fast(const ReturnLanes& l) noexcept {
+  OpenScan* const s = group_scan_;
+  const int n = l.count;
+  if (!group_valid_ || s == nullptr || !s->active || s->rotation != group_rotation_ || l.first_laser < 0 ||
+      n < 0 || l.first_laser + n > kMaxLasers || static_cast<int>(l.layer) >= geometry_.layers) {
+    return false;
+  }
+  std::array<float, kMaxLasers> fcol;
+  std::array<int32_t, kMaxLasers> col;
+  std::array<float, kMaxLasers> tx, ty, tz;
+  const int last_col = s->px.cols - 1;
+#if defined(__SSE2__)
+  {
+    const __m128 cut = _mm_set1_ps(cut_deg_), phase = _mm_set1_ps(group_phase_);
+    const __m128 full = _mm_set1_ps(360.0f), zero = _mm_setzero_ps();
+    const __m128 half_low = _mm_set1_ps(-180.0f), half_high = _mm_set1_ps(180.0f);
+    const __m128 per_deg = _mm_set1_ps(cols_per_deg_), bias = _mm_set1_ps(1e-3f);
+    const __m128i max_col = _mm_set1_epi32(last_col);
+    const Transform& tf = tf_;
+    __m128 m[9];  // broadcast once: the loop below uses each coefficient per step
+    __m128 t[3];
+    for (std::size_t k = 0; k < 9; ++k) m[k] = _mm_set1_ps(tf.m[k]);
+    for (std::size_t k = 0; k < 3; ++k) t[k] = _mm_set1_ps(tf.t[k]);
+    for (int i = 0; i < n; i += 4) {
+      const __m128 az = _mm_loadu_ps(l.azimuth_deg + i);
+      const __m128 a1 = _mm_sub_ps(az, cut);
+      const __m128 d = _mm_sub_ps(a1, phase);
+      const __m128 u = _mm_add_ps(phase, d);
+      __m128 ok = _mm_and_ps(_mm_cmpge_ps(az, zero), _mm_cmplt_ps(az, full));
+      ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmpge_ps(a1, zero), _mm_cmplt_ps(a1, full)));
+      ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmpgt_ps(d, half_low), _mm_cmple_ps(d, half_high)));
+      ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmpge_ps(u, zero), _mm_cmplt_ps(u, full)));
+      ok = _mm_and_ps(ok, _mm_cmpgt_ps(_mm_loadu_ps(l.range_m + i), zero));
+      // Kept lanes (of the four, those below n) that fail a check send the group the slow way.
+      int32_t keep4 = 0;
+      std::memcpy(&keep4, l.keep + i, sizeof keep4);
+      const __m128i k16 = _mm_unpacklo_epi8(_mm_cvtsi32_si128(keep4), _mm_setzero_si128());
+      const __m128i k32 = _mm_unpacklo_epi16(k16, _mm_setzero_si128());
+      const int skip_bits = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(k32, _mm_setzero_si128())));
+      const int lane_bits = n - i >= 4 ? 0xF : (1 << (n - i)) - 1;
+      if ((~skip_bits & ~_mm_movemask_ps(ok) & lane_bits) != 0) return false;
+      const __m128 fc = _mm_mul_ps(u, per_deg);
+      __m128i c = _mm_cvttps_epi32(_mm_add_ps(fc, bias));
+      const __m128i over = _mm_cmpgt_epi32(c, max_col);
+      c = _mm_or_si128(_mm_and_si128(over, max_col), _mm_andnot_si128(over, c));
+      _mm_storeu_ps(&fcol[static_cast<std::size_t>(i)], fc);
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(&col[static_cast<std::size_t>(i)]), c);
+      if constexpr (kTransform) {
+        const __m128 x = _mm_loadu_ps(l.x + i), y = _mm_loadu_ps(l.y + i), z = _mm_loadu_ps(l.z + i);
+        auto row = [&](std::size_t k) {
+          const __m128 yz = _mm_add_ps(_mm_mul_ps(m[k + 1], y), _mm_mul_ps(m[k + 2], z));
+          return _mm_add_ps(_mm_add_ps(_mm_mul_ps(m[k], x), yz), t[k / 3]);
+        };
+        _mm_storeu_ps(&tx[static_cast<std::size_t>(i)], row(0));
+        _mm_storeu_ps(&ty[static_cast<std::size_t>(i)], row(3));
+        _mm_storeu_ps(&tz[static_cast<std::size_t>(i)], row(6));
+      }
+    }
+  }
+#else
+  {
+    const Transform& tf = tf_;
+    for (int i = 0; i < n; ++i) {
+      const auto li = static_cast<std::size_t>(i);
+      const float az = l.azimuth_deg[i];
+      const float a1 = az - cut_deg_;
+      const float d = a1 - group_phase_;
+      const float u = group_phase_ + d;
+      const bool ok = az >= 0.0f && az < 360.0f && a1 >= 0.0f && a1 < 360.0f && d > -180.0f && d <= 180.0f &&
+                      u >= 0.0f && u < 360.0f && l.range_m[i] > 0.0f;
+      if (l.keep[i] != 0 && !ok) return false;
+      fcol[li] = u * cols_per_deg_;
+      col[li] = std::min(static_cast<int>(fcol[li] + 1e-3f), last_col);
+      if constexpr (kTransform) tf.apply(l.x[i], l.y[i], l.z[i], tx[li], ty[li], tz[li]);
+    }
+  }
+#endif
+
+  const int rows = geometry_.rows;
+  uint64_t invalid = 0;
+  uint64_t collisions = 0;
+  uint32_t points = 0;
+  const Pixels px = s->px;
+  const bool dropped = s->dropped;
+  const int layer_base = l.layer * px.layer_stride;
+  // When the scan has its time base already and every lane's time lies in [base, base + 2^32) ns (the firing
+  // bounds say so), store_time() reduces to the offset and the latest time; otherwise it runs per return.
+  const bool plain_time = s->have_time && l.time_ns + l.firing_min_ns >= s->base_time_ns &&
+                          l.time_ns + l.firing_max_ns - s->base_time_ns <= int64_t{std::numeric_limits<uint32_t>::max()};
+  const int64_t block_offset = l.time_ns - s->base_time_ns;
+  int64_t latest = s->max_time_ns;
+  for (int i = 0; i < n; ++i) {
+    if (l.keep[i] == 0) continue;
+    const auto li = static_cast<std::size_t>(i);
+    const int laser = l.first_laser + i;
+    const int row = geometry_.laser_to_row[static_cast<std::size_t>(laser)];
+    if (row < 0 || row >= rows) {
+      ++invalid;
+      continue;
+    }
+    if (dropped) continue;
+    int idx = layer_base + row * px.cols + col[li];
+    if (px.range[idx] > 0.0f) {
+      idx = free_neighbour(px, idx, fcol[li], col[li]);
+      if (idx < 0) {
+        ++collisions;
+        continue;
+      }
+    }
+    px.range[idx] = l.range_m[i];
+    if constexpr (kTransform) {
+      px.x[idx] = tx[li];
+      px.y[idx] = ty[li];
+      px.z[idx] = tz[li];
+    } else {
+      px.x[idx] = l.x[i];
+      px.y[idx] = l.y[i];
+      px.z[idx] = l.z[i];
+    }
+    px.azimuth[idx] = l.azimuth_deg[i];
+    px.intensity[idx] = l.intensity[i * l.intensity_stride];
+    px.return_index[idx] = l.return_index;
+    ++points;
+    if (plain_time) {
+      const int64_t f = l.firing_ns[laser];
+      px.time[idx] = static_cast<uint32_t>(block_offset + f);
+      latest = std::max(latest, l.time_ns + f);
+    } else {
+      store_time(*s, px, idx, l.time_ns + l.firing_ns[laser]);
+    }
+  }
+  if (plain_time) s->max_time_ns = latest;
+  if (!dropped) s->scan->points += points;
+  counters_.returns_invalid += invalid;
+  counters_.pixel_collisions += collisions;
+  return true;
+}
+
+void ScanAssembler::add(const ReturnLanes& lanes) noexcept {
+  const bool done = transform_ ? add_lanes_fast<true>(lanes) : add_lanes_fast<false>(lanes);
+  if (done) return;
+  // Anything else (near the cut or the wrap, a late group, odd input): the returns one by one.
+  std::array<Return, kMaxLasers> batch;
+  std::size_t n = 0;
+  for (int i = 0; i < lanes.count && n < batch.size(); ++i) {
+    if (lanes.keep[i] == 0) continue;
+    Return& r = batch[n++];
+    r.azimuth_deg = lanes.azimuth_deg[i];
+    r.range_m = lanes.range_m[i];
+    r.x = lanes.x[i];
+    r.y = lanes.y[i];
+    r.z = lanes.z[i];
+    r.time_ns = lanes.time_ns + lanes.firing_ns[lanes.first_laser + i];
+    r.laser = static_cast<uint16_t>(lanes.first_laser + i);
+    r.intensity = lanes.intensity[i * lanes.intensity_stride];
+    r.layer = lanes.layer;
+    r.return_index = lanes.return_index;
+  }
+  add(std::span<const Return>(batch.data(), n));
 }
 
 uint32_t ScanAssembler::count_gaps(std::size_t slot) noexcept {

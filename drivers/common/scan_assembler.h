@@ -62,6 +62,31 @@ struct Return {
   uint8_t return_index = 0;  // stored in RangeImage::return_index: 0 = strongest/first, 1 = last/second
 };
 
+// Returns of one firing group as structure of arrays, the form a lane loop computes them in (the Velodyne
+// decoder's): lane i is laser first_laser + i and is a return only where keep[i] != 0. Metres, degrees and the
+// sensor frame as in Return; intensity of lane i at intensity[i * intensity_stride] (the packet's records);
+// time of lane i = time_ns + firing_ns[first_laser + i]. The arrays hold at least `count` lanes rounded up to a
+// multiple of 4 (the assembler reads whole groups of four; lanes past `count` are ignored).
+struct ReturnLanes {
+  int first_laser = 0;
+  int count = 0;
+  const float* azimuth_deg = nullptr;
+  const float* range_m = nullptr;
+  const float* x = nullptr;
+  const float* y = nullptr;
+  const float* z = nullptr;
+  const uint8_t* keep = nullptr;
+  const uint8_t* intensity = nullptr;
+  int intensity_stride = 1;
+  int64_t time_ns = 0;
+  const int64_t* firing_ns = nullptr;  // indexed by laser id
+  // Bounds of firing_ns over lanes first_laser .. first_laser + count - 1 (loose bounds are fine).
+  int64_t firing_min_ns = 0;
+  int64_t firing_max_ns = 0;
+  uint8_t layer = 0;
+  uint8_t return_index = 0;
+};
+
 struct AssemblerOptions {
   std::optional<float> cut_azimuth_deg;  // rotation boundary; absent = azimuth wrap (360 -> 0)
   // Applied to every point before it is stored: identity keeps the sensor frame, the mounting pose gives the
@@ -103,6 +128,10 @@ class ScanAssembler {
   void add(const Return& r) noexcept;
   // Several returns of the current group: the same as add() for each, with less overhead per return.
   void add(std::span<const Return> returns) noexcept;
+  // Returns of the current group in lanes: the same as add() of each kept lane's Return in lane order. Lanes that
+  // all land inside the current rotation, away from the cut and the 0/360 wrap (nearly every group), take a path
+  // that places four at a time; any other group goes through add(span).
+  void add(const ReturnLanes& lanes) noexcept;
   // End of one data packet; `arrival_ns` is its host monotonic arrival time (capture time in replay).
   void end_packet(int64_t arrival_ns) noexcept;
   // End of input or a stall: publishes the rotation in progress as incomplete.
@@ -159,7 +188,27 @@ class ScanAssembler {
     int64_t time_ns = 0;
   };
 
+  // One return, with or without the mounting transform (both add() overloads of Returns).
+  template <bool kTransform>
   void add_one(const Return& r) noexcept;
+  // add(ReturnLanes) when every kept lane passes its checks (returns false, having changed nothing, otherwise).
+  template <bool kTransform>
+  bool add_lanes_fast(const ReturnLanes& lanes) noexcept;
+  // The mounting transform as scalars. Each row sum is grouped as Eigen 3.4's 3x3 product reduces it,
+  // m0 x + (m1 y + m2 z), so that the points are the same floats as `rotation * p + translation`.
+  struct Transform {
+    std::array<float, 9> m{1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f};  // row-major
+    std::array<float, 3> t{};
+    void apply(float x, float y, float z, float& ox, float& oy, float& oz) const noexcept {
+      ox = (m[0] * x + (m[1] * y + m[2] * z)) + t[0];
+      oy = (m[3] * x + (m[4] * y + m[5] * z)) + t[1];
+      oz = (m[6] * x + (m[7] * y + m[8] * z)) + t[2];
+    }
+  };
+  // The other free pixel of a collision at idx (same row), or -1.
+  static int free_neighbour(const Pixels& px, int idx, float fcol, int col) noexcept;
+  // Time offset of the pixel and the scan's time range (early returns remembered for publish).
+  void store_time(OpenScan& s, const Pixels& px, int idx, int64_t t) noexcept;
   void start_fresh(float phase) noexcept;
   OpenScan* find(int64_t rotation) noexcept;
   OpenScan* open(int64_t rotation, bool began_at_cut) noexcept;
@@ -182,6 +231,7 @@ class ScanAssembler {
   Eigen::Matrix3f rotation_matrix_ = Eigen::Matrix3f::Identity();
   Eigen::Vector3f translation_ = Eigen::Vector3f::Zero();
   bool transform_ = false;
+  Transform tf_;  // rotation_matrix_ and translation_, for the return loops
 
   // Stream position: the newest rotation index and the phase (degrees past the cut, [0, 360)) of the group that
   // advanced it last.
