@@ -32,6 +32,7 @@ void PerceptionBuffers::allocate(const config::Config& config, int image_rows_, 
   image_cols = image_cols_;
   // Unknown boxes (the whole grid) are always true; a re-allocation must not keep the boxes of the old buffers.
   cell_box_known = count_box_known = ground_box_known = grid_height_box_known = false;
+  fused_box_known = output_box_known = false;
   const auto pixels = static_cast<std::size_t>(image_rows) * static_cast<std::size_t>(image_cols);
   const auto cells = grid.cells();
   constexpr float kInf = std::numeric_limits<float>::infinity();

@@ -33,31 +33,34 @@ PlanarMotion PlanarMotion::between(const EgoPose& previous, const EgoPose& curre
 
 namespace {
 
-// Index of the first / last non-zero byte of row[0, n), or -1; sixteen bytes per compare where SSE2 is there.
-int first_set(const uint8_t* row, int n) noexcept {
+// Index of the first / last non-zero byte of a[0, n) | b[0, n), or -1; sixteen bytes per compare where SSE2 is
+// there. Pass b = a for one buffer.
+int first_set(const uint8_t* a, const uint8_t* b, int n) noexcept {
   int k = 0;
 #if defined(__SSE2__)
   for (; k + 16 <= n; k += 16) {
-    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + k));
+    const __m128i v = _mm_or_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a + k)),
+                                   _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + k)));
     const int zero = _mm_movemask_epi8(_mm_cmpeq_epi8(v, _mm_setzero_si128()));
     if (zero != 0xFFFF) return k + std::countr_zero(static_cast<unsigned>(~zero & 0xFFFF));
   }
 #endif
   for (; k < n; ++k)
-    if (row[k] != 0) return k;
+    if ((a[k] | b[k]) != 0) return k;
   return -1;
 }
-int last_set(const uint8_t* row, int n) noexcept {
+int last_set(const uint8_t* a, const uint8_t* b, int n) noexcept {
   int k = n;
 #if defined(__SSE2__)
   for (; k >= 16; k -= 16) {
-    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + k - 16));
+    const __m128i v = _mm_or_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a + k - 16)),
+                                   _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + k - 16)));
     const int zero = _mm_movemask_epi8(_mm_cmpeq_epi8(v, _mm_setzero_si128()));
     if (zero != 0xFFFF) return k - 16 + 31 - std::countl_zero(static_cast<unsigned>(~zero & 0xFFFF));
   }
 #endif
   for (--k; k >= 0; --k)
-    if (row[k] != 0) return k;
+    if ((a[k] | b[k]) != 0) return k;
   return -1;
 }
 
@@ -114,27 +117,38 @@ int move_row_sse2(std::span<const uint8_t> previous, const GridShape& grid, cons
 
 }  // namespace
 
-void move_previous(std::span<const uint8_t> previous, const GridShape& grid, const PlanarMotion& motion,
-                   std::span<uint8_t> moved) noexcept {
-  if (motion.x == 0.0 && motion.y == 0.0 && motion.yaw == 0.0) {
-    std::copy(previous.begin(), previous.end(), moved.begin());
-    return;
-  }
-  // Only target cells whose source can lie in the bounding box of the set cells of `previous` need the transform;
-  // the others are 0. The box is found first; per row the column range comes from the linear source coordinates,
-  // widened by two cells against rounding, and every cell in it is computed exactly as before.
-  int r0 = grid.rows, r1 = -1, c0 = grid.cols, c1 = -1;
-  for (int r = 0; r < grid.rows; ++r) {
-    const uint8_t* row = previous.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(grid.cols);
-    const int first = first_set(row, grid.cols);
+CellBox set_cells_box(std::span<const uint8_t> a, std::span<const uint8_t> b, const GridShape& grid,
+                      const CellBox& within) noexcept {
+  CellBox out{grid.rows, -1, grid.cols, -1};
+  if (within.empty()) return CellBox{};
+  const int width = within.col1 - within.col0;
+  for (int r = within.row0; r < within.row1; ++r) {
+    const auto at = static_cast<std::size_t>(grid.index(r, within.col0));
+    const uint8_t* row_a = a.data() + at;
+    const uint8_t* row_b = b.empty() ? row_a : b.data() + at;
+    const int first = first_set(row_a, row_b, width);
     if (first < 0) continue;
-    const int last = last_set(row, grid.cols);
-    r0 = std::min(r0, r), r1 = std::max(r1, r), c0 = std::min(c0, first), c1 = std::max(c1, last);
+    const int last = last_set(row_a, row_b, width);
+    out.row0 = std::min(out.row0, r), out.row1 = r + 1;
+    out.col0 = std::min(out.col0, within.col0 + first), out.col1 = std::max(out.col1, within.col0 + last + 1);
   }
-  if (r1 < 0) {
-    std::fill(moved.begin(), moved.end(), uint8_t{0});
-    return;
+  return out.row1 < 0 ? CellBox{} : out;
+}
+
+CellBox move_previous_box(std::span<const uint8_t> previous, const GridShape& grid, const PlanarMotion& motion,
+                          const CellBox& set, std::span<uint8_t> moved) noexcept {
+  if (set.empty()) return CellBox{};
+  if (motion.x == 0.0 && motion.y == 0.0 && motion.yaw == 0.0) {
+    for (int r = set.row0; r < set.row1; ++r) {
+      const auto at = static_cast<std::size_t>(grid.index(r, set.col0));
+      std::copy_n(previous.data() + at, set.col1 - set.col0, moved.data() + at);
+    }
+    return set;
   }
+  // Only target cells whose source can lie in `set` need the transform; the others are 0. Per row the column range
+  // comes from the linear source coordinates, widened by two cells against rounding, and every cell in it is
+  // computed exactly as the one-cell transform does.
+  const int r0 = set.row0, r1 = set.row1 - 1, c0 = set.col0, c1 = set.col1 - 1;
   const auto c = static_cast<float>(std::cos(motion.yaw)), s = static_cast<float>(std::sin(motion.yaw));
   const auto tx = static_cast<float>(motion.x), ty = static_cast<float>(motion.y);
   const float inv = 1.0f / grid.cell_m;
@@ -157,10 +171,8 @@ void move_previous(std::span<const uint8_t> previous, const GridShape& grid, con
     if (t0 > t1) std::swap(t0, t1);
     from = std::max(from, t0), to = std::min(to, t1);
   };
-#if defined(__SSE2__)
-  const bool vector_rows = grid.rows <= kMaxVectorGrid && grid.cols <= kMaxVectorGrid;
-#endif
-  for (int r = 0; r < grid.rows; ++r) {
+  // Columns [first, last] of row r that need the transform; false when none does.
+  const auto row_range = [&](int r, int& first, int& last) noexcept {
     const float x = grid.centre_x(r);
     const float cx = c * x, sx = s * x;  // the same products the per-cell expressions start with
     // Continuous source position of column 0's centre, in cells.
@@ -170,16 +182,35 @@ void move_previous(std::span<const uint8_t> previous, const GridShape& grid, con
     double from = 0.0, to = grid.cols - 1;
     range(au, bu, lo_u, hi_u, from, to);
     range(av, bv, lo_v, hi_v, from, to);
-    // Cells outside [first, last] are 0: written once, not filled first and then overwritten.
+    if (from > to) return false;
+    first = std::max(0, static_cast<int>(std::floor(from)) - 2);
+    last = std::min(grid.cols - 1, static_cast<int>(std::ceil(to)) + 2);
+    return true;
+  };
+  // First the box of the rows' ranges (no allocation: the ranges are computed again when the cells are written).
+  CellBox box{grid.rows, -1, grid.cols, -1};
+  for (int r = 0; r < grid.rows; ++r) {
+    int first = 0, last = 0;
+    if (!row_range(r, first, last)) continue;
+    box.row0 = std::min(box.row0, r), box.row1 = r + 1;
+    box.col0 = std::min(box.col0, first), box.col1 = std::max(box.col1, last + 1);
+  }
+  if (box.row1 < 0) return CellBox{};
+#if defined(__SSE2__)
+  const bool vector_rows = grid.rows <= kMaxVectorGrid && grid.cols <= kMaxVectorGrid;
+#endif
+  for (int r = box.row0; r < box.row1; ++r) {
     uint8_t* row_out = moved.data() + static_cast<std::size_t>(grid.index(r, 0));
-    if (from > to) {
-      std::fill(row_out, row_out + grid.cols, uint8_t{0});
+    int first = 0, last = 0;
+    // Cells of the box outside [first, last] are 0: written once, not filled first and then overwritten.
+    if (!row_range(r, first, last)) {
+      std::fill(row_out + box.col0, row_out + box.col1, uint8_t{0});
       continue;
     }
-    const int first = std::max(0, static_cast<int>(std::floor(from)) - 2);
-    const int last = std::min(grid.cols - 1, static_cast<int>(std::ceil(to)) + 2);
-    std::fill(row_out, row_out + first, uint8_t{0});
-    if (last + 1 < grid.cols) std::fill(row_out + last + 1, row_out + grid.cols, uint8_t{0});
+    std::fill(row_out + box.col0, row_out + first, uint8_t{0});
+    std::fill(row_out + last + 1, row_out + box.col1, uint8_t{0});
+    const float x = grid.centre_x(r);
+    const float cx = c * x, sx = s * x;
     int col = first;
 #if defined(__SSE2__)
     if (vector_rows) col = move_row_sse2(previous, grid, VectorRow{c, s, tx, ty, inv, cx, sx}, r, first, last, moved);
@@ -193,11 +224,32 @@ void move_previous(std::span<const uint8_t> previous, const GridShape& grid, con
           grid.contains(pr, pc) ? previous[static_cast<std::size_t>(grid.index(pr, pc))] : uint8_t{0};
     }
   }
+  return box;
 }
 
-void bayes_decide(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std::span<const uint8_t> m3,
-                  const Posteriors& posteriors, double lambda, std::span<uint8_t> drivable,
-                  std::span<float> probability, FusionCounts& counts) noexcept {
+void move_previous(std::span<const uint8_t> previous, const GridShape& grid, const PlanarMotion& motion,
+                   std::span<uint8_t> moved) noexcept {
+  const CellBox whole = CellBox::whole(grid);
+  const CellBox written = move_previous_box(previous, grid, motion, set_cells_box(previous, {}, grid, whole), moved);
+  fill_box_except(moved, grid, whole, written, uint8_t{0});
+}
+
+namespace {
+
+// Cells [first + k * stride, + length) for k in [0, count): the whole grid as one run, or the rows of a box.
+struct Runs {
+  std::size_t first = 0, length = 0, stride = 0, count = 0;
+  static Runs of(const GridShape& grid, const CellBox& box) noexcept {
+    if (box.empty()) return Runs{};
+    return Runs{static_cast<std::size_t>(grid.index(box.row0, box.col0)), static_cast<std::size_t>(box.col1 - box.col0),
+                static_cast<std::size_t>(grid.cols), static_cast<std::size_t>(box.row1 - box.row0)};
+  }
+};
+
+// bayes_decide on the cells of `runs`.
+void bayes_runs(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std::span<const uint8_t> m3,
+                const Posteriors& posteriors, double lambda, std::span<uint8_t> drivable, std::span<float> probability,
+                const Runs& runs, FusionCounts& counts) noexcept {
   counts = FusionCounts{};
   // p1 and p2 depend only on the four binary inputs: tabulate the 16 combinations once.
   std::array<float, 16> p1_table{}, p2_table{};
@@ -221,7 +273,6 @@ void bayes_decide(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std:
     yes_table[code] = p1 > p2 ? 1 : 0;
     probability_table[code] = p1 / (p1 + p2);
   }
-  const std::size_t n = drivable.size();
   const uint8_t* __restrict a1 = m1.data();
   const uint8_t* __restrict a2 = m2.data();
   const uint8_t* __restrict a3 = m3.data();
@@ -236,7 +287,6 @@ void bayes_decide(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std:
     prob[c] = probability_table[code];
     ++seen[c & 3u][code];
   };
-  std::size_t c = 0;
 #if defined(__SSE2__)
   // The code depends on (M1, M2, M3) alone: k = m1 | m2 << 1 | m3 << 2 gives code k | (m2 & m3) << 3. Per sixteen
   // cells: byte masks of the eight combinations, the decision as their union over the k that say drivable, the
@@ -263,36 +313,45 @@ void bayes_decide(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std:
     counted_blocks = 0;
   };
   alignas(16) std::array<uint8_t, 16> k_of{};
-  for (; c + 16 <= n; c += 16) {
-    const __m128i not1 = _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a1 + c)), zero);
-    const __m128i not2 = _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a2 + c)), zero);
-    const __m128i not3 = _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a3 + c)), zero);
-    // Most of the grid is outside M = M1 | M2 | M3 in large areas: sixteen such cells at a time are two stores.
-    if (_mm_movemask_epi8(_mm_and_si128(_mm_and_si128(not1, not2), not3)) == 0xFFFF) {
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + c), zero);
-      for (std::size_t k = 0; k < 16; k += 4) _mm_storeu_ps(prob + c + k, _mm_setzero_ps());
-      continue;
+#endif
+  for (std::size_t run = 0; run < runs.count; ++run) {
+    const std::size_t begin = runs.first + run * runs.stride, end = begin + runs.length;
+    std::size_t c = begin;
+#if defined(__SSE2__)
+    for (; c + 16 <= end; c += 16) {
+      const __m128i not1 = _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a1 + c)), zero);
+      const __m128i not2 = _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a2 + c)), zero);
+      const __m128i not3 = _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a3 + c)), zero);
+      // Most of the grid is outside M = M1 | M2 | M3 in large areas: sixteen such cells at a time are two stores.
+      if (_mm_movemask_epi8(_mm_and_si128(_mm_and_si128(not1, not2), not3)) == 0xFFFF) {
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(out + c), zero);
+        for (std::size_t k = 0; k < 16; k += 4) _mm_storeu_ps(prob + c + k, _mm_setzero_ps());
+        continue;
+      }
+      const __m128i set1 = _mm_xor_si128(not1, ones), set2 = _mm_xor_si128(not2, ones);
+      const __m128i set3 = _mm_xor_si128(not3, ones);
+      const __m128i low[4] = {_mm_and_si128(not1, not2), _mm_and_si128(set1, not2),
+                              _mm_and_si128(not1, set2), _mm_and_si128(set1, set2)};
+      __m128i yes = zero;
+      for (std::size_t k = 1; k < 8; ++k) {
+        const __m128i in_k = _mm_and_si128(low[k & 3u], (k & 4u) != 0 ? set3 : not3);
+        counter[k] = _mm_sub_epi8(counter[k], in_k);
+        if (yes8[k] != 0) yes = _mm_or_si128(yes, in_k);
+      }
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + c), _mm_and_si128(yes, bit0));
+      const __m128i k_bytes = _mm_or_si128(_mm_or_si128(_mm_and_si128(set1, bit0), _mm_and_si128(set2, bit1)),
+                                           _mm_and_si128(set3, bit2));
+      _mm_store_si128(reinterpret_cast<__m128i*>(k_of.data()), k_bytes);
+      for (std::size_t j = 0; j < 16; ++j) prob[c + j] = probability8[k_of[j]];
+      if (++counted_blocks == 255) flush();
     }
-    const __m128i set1 = _mm_xor_si128(not1, ones), set2 = _mm_xor_si128(not2, ones), set3 = _mm_xor_si128(not3, ones);
-    const __m128i low[4] = {_mm_and_si128(not1, not2), _mm_and_si128(set1, not2),
-                            _mm_and_si128(not1, set2), _mm_and_si128(set1, set2)};
-    __m128i yes = zero;
-    for (std::size_t k = 1; k < 8; ++k) {
-      const __m128i in_k = _mm_and_si128(low[k & 3u], (k & 4u) != 0 ? set3 : not3);
-      counter[k] = _mm_sub_epi8(counter[k], in_k);
-      if (yes8[k] != 0) yes = _mm_or_si128(yes, in_k);
-    }
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + c), _mm_and_si128(yes, bit0));
-    const __m128i k_bytes = _mm_or_si128(_mm_or_si128(_mm_and_si128(set1, bit0), _mm_and_si128(set2, bit1)),
-                                         _mm_and_si128(set3, bit2));
-    _mm_store_si128(reinterpret_cast<__m128i*>(k_of.data()), k_bytes);
-    for (std::size_t j = 0; j < 16; ++j) prob[c + j] = probability8[k_of[j]];
-    if (++counted_blocks == 255) flush();
+#endif
+    for (; c < end; ++c) decide(c);
   }
+#if defined(__SSE2__)
   flush();
   for (std::size_t k = 1; k < 8; ++k) seen[0][k | (((k >> 1) & (k >> 2) & 1u) << 3)] += seen8[k];
 #endif
-  for (; c < n; ++c) decide(c);
   std::array<int64_t, 16> decided{}, undecided{};
   // Code 0 is outside M: not counted.
   for (std::size_t code = 1; code < 16; ++code) {
@@ -308,6 +367,20 @@ void bayes_decide(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std:
       counts.in_other[static_cast<std::size_t>(i)][j] += undecided[code];
     }
   }
+}
+
+}  // namespace
+
+void bayes_decide(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std::span<const uint8_t> m3,
+                  const Posteriors& posteriors, double lambda, std::span<uint8_t> drivable,
+                  std::span<float> probability, FusionCounts& counts) noexcept {
+  bayes_runs(m1, m2, m3, posteriors, lambda, drivable, probability, Runs{0, drivable.size(), 0, 1}, counts);
+}
+
+void bayes_decide_box(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std::span<const uint8_t> m3,
+                      const GridShape& grid, const CellBox& box, const Posteriors& posteriors, double lambda,
+                      std::span<uint8_t> drivable, std::span<float> probability, FusionCounts& counts) noexcept {
+  bayes_runs(m1, m2, m3, posteriors, lambda, drivable, probability, Runs::of(grid, box), counts);
 }
 
 Posteriors estimate_posteriors(const FusionCounts& counts, double min_p, double max_p) noexcept {
@@ -348,13 +421,32 @@ Posteriors mean_posteriors(std::span<const Posteriors> history) noexcept {
   return out;
 }
 
-void vote_decide(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std::span<const uint8_t> m3, int v_th,
-                 std::span<uint8_t> drivable, std::span<float> probability) noexcept {
-  const std::size_t n = drivable.size();
-  for (std::size_t c = 0; c < n; ++c) {
+namespace {
+
+void vote_cells(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std::span<const uint8_t> m3, int v_th,
+                std::size_t begin, std::size_t end, std::span<uint8_t> drivable,
+                std::span<float> probability) noexcept {
+  for (std::size_t c = begin; c < end; ++c) {
     const int votes = (m1[c] ? 1 : 0) + (m2[c] ? 1 : 0) + (m3[c] ? 1 : 0);
     drivable[c] = votes >= v_th ? 1 : 0;
     probability[c] = static_cast<float>(votes) / 3.0f;
+  }
+}
+
+}  // namespace
+
+void vote_decide(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std::span<const uint8_t> m3, int v_th,
+                 std::span<uint8_t> drivable, std::span<float> probability) noexcept {
+  vote_cells(m1, m2, m3, v_th, 0, drivable.size(), drivable, probability);
+}
+
+void vote_decide_box(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std::span<const uint8_t> m3,
+                     const GridShape& grid, const CellBox& box, int v_th, std::span<uint8_t> drivable,
+                     std::span<float> probability) noexcept {
+  if (box.empty()) return;
+  for (int r = box.row0; r < box.row1; ++r) {
+    const auto begin = static_cast<std::size_t>(grid.index(r, box.col0));
+    vote_cells(m1, m2, m3, v_th, begin, begin + static_cast<std::size_t>(box.col1 - box.col0), drivable, probability);
   }
 }
 

@@ -44,10 +44,26 @@ struct PlanarMotion {
 void move_previous(std::span<const uint8_t> previous, const GridShape& grid, const PlanarMotion& motion,
                    std::span<uint8_t> moved) noexcept;
 
+// The smallest box holding every non-zero cell of `a` or `b` inside `within` (empty when there is none); `b` may be
+// empty (not read). Sixteen bytes per compare where SSE2 is there.
+[[nodiscard]] CellBox set_cells_box(std::span<const uint8_t> a, std::span<const uint8_t> b, const GridShape& grid,
+                                    const CellBox& within) noexcept;
+
+// move_previous for a `previous` that is 0 outside `set`: writes every cell of the returned box and nothing outside
+// it; the box holds every cell move_previous can set (outside it move_previous writes 0). Empty when `set` is.
+CellBox move_previous_box(std::span<const uint8_t> previous, const GridShape& grid, const PlanarMotion& motion,
+                          const CellBox& set, std::span<uint8_t> moved) noexcept;
+
 // Eqs. 24-25 over M: A_d = 1 where p1 > p2; probability = p1 / (p1 + p2) inside M, 0 outside. Fills `counts`.
 void bayes_decide(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std::span<const uint8_t> m3,
                   const Posteriors& posteriors, double lambda, std::span<uint8_t> drivable,
                   std::span<float> probability, FusionCounts& counts) noexcept;
+
+// bayes_decide on the cells of `box` only, when M1, M2 and M3 are 0 outside it: the same values there, the same
+// counts; nothing outside `box` is written (bayes_decide writes 0 there).
+void bayes_decide_box(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std::span<const uint8_t> m3,
+                      const GridShape& grid, const CellBox& box, const Posteriors& posteriors, double lambda,
+                      std::span<uint8_t> drivable, std::span<float> probability, FusionCounts& counts) noexcept;
 
 // Eqs. 26-29: the posteriors implied by one decision, clamped to [min_p, max_p].
 Posteriors estimate_posteriors(const FusionCounts& counts, double min_p, double max_p) noexcept;
@@ -58,5 +74,9 @@ Posteriors mean_posteriors(std::span<const Posteriors> history) noexcept;
 // Eq. 32: A_d = 1 where M1 + M2 + M3 >= v_th; probability = votes / 3.
 void vote_decide(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std::span<const uint8_t> m3, int v_th,
                  std::span<uint8_t> drivable, std::span<float> probability) noexcept;
+// vote_decide on the cells of `box` only (v_th >= 1: cells outside M are 0 and 0, which is what stays outside `box`).
+void vote_decide_box(std::span<const uint8_t> m1, std::span<const uint8_t> m2, std::span<const uint8_t> m3,
+                     const GridShape& grid, const CellBox& box, int v_th, std::span<uint8_t> drivable,
+                     std::span<float> probability) noexcept;
 
 }  // namespace drivable::pipeline

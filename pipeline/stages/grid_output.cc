@@ -8,6 +8,7 @@
 #endif
 
 #include "pipeline/stages/ground_model.h"
+#include "pipeline/stages/reachable_box.h"
 
 namespace drivable::pipeline {
 
@@ -33,9 +34,8 @@ void heights(const float* __restrict g, float height_limit_m, std::size_t begin,
   for (; c < end; ++c) height[c] = g[c] > 0.0f ? height_from_g(g[c], height_limit_m) : kNaN;
 }
 
-// The class layer and the confidence (every cell).
-void classes_and_confidence(const PerceptionBuffers& b, OutputGrid& grid) noexcept {
-  const std::size_t n = grid.cells();
+// The class layer and the confidence of cells [begin, end).
+void classes_and_confidence(const PerceptionBuffers& b, std::size_t begin, std::size_t end, OutputGrid& grid) noexcept {
   constexpr auto kUnknown = static_cast<uint8_t>(CellClass::kUnknown);
   constexpr auto kObstacle = static_cast<uint8_t>(CellClass::kObstacle);
   constexpr auto kNotDrivable = static_cast<uint8_t>(CellClass::kGroundNotDrivable);
@@ -55,24 +55,19 @@ void classes_and_confidence(const PerceptionBuffers& b, OutputGrid& grid) noexce
   const auto select = [](uint8_t m, uint8_t yes, uint8_t no) noexcept {
     return static_cast<uint8_t>((m & yes) | (static_cast<uint8_t>(~m) & no));
   };
-  for (std::size_t c = 0; c < n; ++c) {
+  for (std::size_t c = begin; c < end; ++c) {
     const uint8_t observed = mask((state[c] == kGroundCell) | (ground_points[c] > 0));
     const uint8_t low = select(mask(drivable[c] != 0), kDrivable, select(observed, kNotDrivable, kUnknown));
     cls[c] = select(mask(obstacle[c] != 0), kObstacle, select(mask(step[c] != 0), kNotDrivable, low));
   }
-  std::copy_n(b.drivable_probability.begin(), n, grid.confidence.begin());
+  std::copy(b.drivable_probability.begin() + static_cast<std::ptrdiff_t>(begin),
+            b.drivable_probability.begin() + static_cast<std::ptrdiff_t>(end),
+            grid.confidence.begin() + static_cast<std::ptrdiff_t>(begin));
 }
 
-}  // namespace
-
-void write_output_grid(const PerceptionBuffers& b, float height_limit_m, OutputGrid& grid) noexcept {
-  classes_and_confidence(b, grid);
-  heights(b.ground_g.data(), height_limit_m, 0, grid.cells(), grid.height_m.data());
-}
-
-CellBox write_output_grid_box(const PerceptionBuffers& b, float height_limit_m, const CellBox& previous,
-                              OutputGrid& grid) noexcept {
-  classes_and_confidence(b, grid);
+// The heights of write_output_grid_box.
+CellBox heights_box(const PerceptionBuffers& b, float height_limit_m, const CellBox& previous,
+                    OutputGrid& grid) noexcept {
   const GridShape shape = b.grid;
   const CellBox box = b.ground_box_known ? b.ground_box : CellBox::whole(shape);
   fill_box_except(std::span<float>(grid.height_m), shape, previous, box, kNaN);
@@ -83,6 +78,40 @@ CellBox write_output_grid_box(const PerceptionBuffers& b, float height_limit_m, 
             grid.height_m.data());
   }
   return box;
+}
+
+}  // namespace
+
+void write_output_grid(const PerceptionBuffers& b, float height_limit_m, OutputGrid& grid) noexcept {
+  classes_and_confidence(b, 0, grid.cells(), grid);
+  heights(b.ground_g.data(), height_limit_m, 0, grid.cells(), grid.height_m.data());
+}
+
+CellBox write_output_grid_box(const PerceptionBuffers& b, float height_limit_m, const CellBox& previous,
+                              OutputGrid& grid) noexcept {
+  classes_and_confidence(b, 0, grid.cells(), grid);
+  return heights_box(b, height_limit_m, previous, grid);
+}
+
+CellBox output_classes_box(const PerceptionBuffers& b) noexcept {
+  const CellBox whole = CellBox::whole(b.grid);
+  const CellBox cells = box_union(b.cell_box_known ? b.cell_box : whole, b.count_box_known ? b.count_box : whole);
+  const CellBox ground = box_union(cells, b.ground_box_known ? b.ground_box : whole);
+  return box_union(ground, b.fused_box_known ? b.fused_box : whole);
+}
+
+OutputBoxes write_output_grid_boxes(const PerceptionBuffers& b, float height_limit_m, const OutputBoxes& previous,
+                                    OutputGrid& grid) noexcept {
+  const GridShape shape = b.grid;
+  const CellBox box = output_classes_box(b);
+  constexpr auto kUnknown = static_cast<uint8_t>(CellClass::kUnknown);
+  fill_box_except(std::span<uint8_t>(grid.cls), shape, previous.classes, box, kUnknown);
+  fill_box_except(std::span<float>(grid.confidence), shape, previous.classes, box, 0.0f);
+  for (int r = box.row0; r < box.row1; ++r) {
+    const auto begin = static_cast<std::size_t>(shape.index(r, box.col0));
+    classes_and_confidence(b, begin, begin + static_cast<std::size_t>(box.col1 - box.col0), grid);
+  }
+  return OutputBoxes{box, heights_box(b, height_limit_m, previous.heights, grid)};
 }
 
 }  // namespace drivable::pipeline

@@ -18,4 +18,19 @@ void write_output_grid(const PerceptionBuffers& buffers, float height_limit_m, O
 CellBox write_output_grid_box(const PerceptionBuffers& buffers, float height_limit_m, const CellBox& previous,
                               OutputGrid& grid) noexcept;
 
+// Where the class layer and the confidence can differ from kUnknown and 0: the union of the boxes the elevation,
+// ground and fusion stages leave (cell_box, count_box, ground_box, fused_box; the whole grid when one is unknown).
+[[nodiscard]] CellBox output_classes_box(const PerceptionBuffers& buffers) noexcept;
+
+// Boxes of an OutputGrid outside which cls is kUnknown, confidence 0 (classes) and height_m NaN (heights).
+struct OutputBoxes {
+  CellBox classes, heights;
+};
+
+// write_output_grid for a grid that is empty outside `previous` (what the last call on this grid returned): every
+// layer is computed in its box only (classes: output_classes_box; heights: as write_output_grid_box) and the rest of
+// `previous` is reset to the empty values. The same grid; returns the boxes to pass as `previous` next time.
+OutputBoxes write_output_grid_boxes(const PerceptionBuffers& buffers, float height_limit_m, const OutputBoxes& previous,
+                                    OutputGrid& grid) noexcept;
+
 }  // namespace drivable::pipeline

@@ -414,24 +414,41 @@ void FusionStage::reconfigure(const config::PerceptionConfig& p) noexcept {
 
 void FusionStage::process(Frame& frame) noexcept {
   auto& b = frame.perception;
+  // M1 can be set only where the moved previous area lands, M2 and M3 only in the box of their set cells (found by a
+  // scan: the road and reachable stages record no box). Every pass runs on that box; of the frame's older buffers
+  // only their box is cleared.
+  const CellBox whole = CellBox::whole(grid_);
+  const CellBox old = b.fused_box_known ? b.fused_box : whole;
+  CellBox moved;
   if (has_previous_) {
-    move_previous(previous_, grid_, PlanarMotion::between(previous_pose_, frame.pose), b.previous_moved);
-  } else {
-    std::fill(b.previous_moved.begin(), b.previous_moved.end(), uint8_t{0});
+    moved = move_previous_box(previous_, grid_, PlanarMotion::between(previous_pose_, frame.pose), previous_box_,
+                              b.previous_moved);
   }
+  fill_box_except(std::span<uint8_t>(b.previous_moved), grid_, old, moved, uint8_t{0});
+  const CellBox box = box_union(moved, set_cells_box(b.road_area, b.reachable, grid_, whole));
+  fill_box_except(std::span<uint8_t>(b.drivable), grid_, old, box, uint8_t{0});
+  fill_box_except(std::span<float>(b.drivable_probability), grid_, old, box, 0.0f);
   if (method_ == config::FusionMethod::kBayes) {
     FusionCounts counts;
-    bayes_decide(b.previous_moved, b.road_area, b.reachable, current_, lambda_, b.drivable, b.drivable_probability,
-                 counts);
+    bayes_decide_box(b.previous_moved, b.road_area, b.reachable, grid_, box, current_, lambda_, b.drivable,
+                     b.drivable_probability, counts);
     history_[static_cast<std::size_t>(history_next_)] = estimate_posteriors(counts, min_p_, max_p_);
     history_next_ = (history_next_ + 1) % window_;
     history_size_ = std::min(history_size_ + 1, window_);
     current_ = mean_posteriors(std::span<const Posteriors>(history_.data(), static_cast<std::size_t>(history_size_)));
   } else {
     const int v_th = method_ == config::FusionMethod::kVote2 ? 2 : 3;
-    vote_decide(b.previous_moved, b.road_area, b.reachable, v_th, b.drivable, b.drivable_probability);
+    vote_decide_box(b.previous_moved, b.road_area, b.reachable, grid_, box, v_th, b.drivable, b.drivable_probability);
   }
-  std::copy(b.drivable.begin(), b.drivable.end(), previous_.begin());
+  b.fused_box = box;
+  b.fused_box_known = true;
+  // The kept area: the old one cleared, the new one copied, in their boxes only.
+  fill_box_except(std::span<uint8_t>(previous_), grid_, previous_box_, box, uint8_t{0});
+  for (int r = box.row0; r < box.row1; ++r) {
+    const auto at = static_cast<std::size_t>(grid_.index(r, box.col0));
+    std::copy_n(b.drivable.data() + at, box.col1 - box.col0, previous_.data() + at);
+  }
+  previous_box_ = set_cells_box(previous_, {}, grid_, box);
   previous_pose_ = frame.pose;
   has_previous_ = true;
 }
@@ -449,10 +466,16 @@ void GridStage::process(Frame& frame) noexcept {
   auto& b = frame.perception;
   if (frame.grid.cells() != b.grid.cells()) {  // not the perception grid: no box applies
     write_output_grid(b, height_limit_m_, frame.grid);
+    b.output_box_known = b.grid_height_box_known = false;
     return;
   }
-  const CellBox previous = b.grid_height_box_known ? b.grid_height_box : CellBox::whole(b.grid);
-  b.grid_height_box = write_output_grid_box(b, height_limit_m_, previous, frame.grid);
+  const CellBox whole = CellBox::whole(b.grid);
+  const OutputBoxes previous{b.output_box_known ? b.output_box : whole,
+                             b.grid_height_box_known ? b.grid_height_box : whole};
+  const OutputBoxes written = write_output_grid_boxes(b, height_limit_m_, previous, frame.grid);
+  b.output_box = written.classes;
+  b.output_box_known = true;
+  b.grid_height_box = written.heights;
   b.grid_height_box_known = true;
 }
 

@@ -166,6 +166,7 @@ class FusionStage final : public Stage {
   std::array<Posteriors, kMaxWindow> history_{};
   int history_size_ = 0, history_next_ = 0;
   std::vector<uint8_t> previous_;
+  CellBox previous_box_;  // previous_ is 0 outside this box (the set cells of the last drivable area)
   EgoPose previous_pose_;
   bool has_previous_ = false;
 };

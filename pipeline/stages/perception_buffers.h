@@ -142,6 +142,14 @@ struct PerceptionBuffers {
   // The frame's OutputGrid::height_m is NaN outside grid_height_box (when known): the grid stage writes only that box.
   bool grid_height_box_known = false;
   CellBox grid_height_box;
+  // previous_moved, drivable and drivable_probability are 0 outside fused_box (when known): the fusion stage clears
+  // and decides only there.
+  bool fused_box_known = false;
+  CellBox fused_box;
+  // The frame's OutputGrid::cls is kUnknown and its confidence 0 outside output_box (when known): the grid stage
+  // writes only that box.
+  bool output_box_known = false;
+  CellBox output_box;
   std::vector<uint16_t> cell_ground_points;   // points labelled ground by Eq. 4 (saturating)
   std::vector<uint16_t> cell_obstacle_points; // points labelled obstacle by Eq. 4 (saturating)
   std::vector<uint8_t> obstacle_cell;         // 1 = obstacle for reachability and output (docs/perception.md)
