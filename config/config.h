@@ -75,6 +75,8 @@ struct PerceptionConfig {
   double posterior_min = 0.1, posterior_max = 0.9;  // Eq. 26-29 clamp
   int posterior_window = 4;            // Eq. 30 smoothing, scans
   bool estimate_mount = true;          // estimate height/roll/pitch from the ground and warn on disagreement
+  double vegetation_range_noise_m = 0.01;  // E20: the sensor's range noise (1 sigma); jumps under 3x its height effect are noise
+  double vegetation_max_height_m = 0.2;    // E20: grass whose patch is at most this high is driven over
 
   friend bool operator==(const PerceptionConfig&, const PerceptionConfig&) = default;
 };

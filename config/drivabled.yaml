@@ -63,6 +63,9 @@ perception:
   posterior_max: 0.9             # (0, 1), > posterior_min: upper clamp; default 0.9
   posterior_window: 4            # scans, 1..64: Eq. 30 smoothing window; default 4
   estimate_mount: true           # estimate height, roll and pitch from the ground, warn on disagreement; default true
+  vegetation_range_noise_m: 0.01 # m, >= 0: the sensor's range noise (1 sigma); grass roughness must exceed 3x its
+                                 # height effect (E20); default 0.01
+  vegetation_max_height_m: 0.2   # m, > 0: grass whose 1 m patch is at most this high is driven over (E20); default 0.2
 
 # Threads and memory.
 runtime:

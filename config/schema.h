@@ -187,6 +187,8 @@ void describe(V& v, P& p) {
   v.real("posterior_max", p.posterior_max, kOpenUnit);
   v.integer("posterior_window", p.posterior_window, kScanWindow);
   v.flag("estimate_mount", p.estimate_mount);
+  v.real("vegetation_range_noise_m", p.vegetation_range_noise_m, kNonNegative);
+  v.real("vegetation_max_height_m", p.vegetation_max_height_m, kPositive);
 }
 
 template <class V, Is<StageThread> T>

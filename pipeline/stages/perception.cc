@@ -201,6 +201,8 @@ void GroundStage::reconfigure(const config::PerceptionConfig& p) noexcept {
   params_.offset_near = p.extremum_offset_near;
   params_.offset_far = p.extremum_offset_far;
   overhead_clearance_m_ = static_cast<float>(p.overhead_clearance_m);
+  vegetation_.range_noise_m = static_cast<float>(p.vegetation_range_noise_m);
+  vegetation_.max_height_m = static_cast<float>(p.vegetation_max_height_m);
 }
 
 void GroundStage::process(Frame& frame) noexcept {
