@@ -31,8 +31,11 @@ struct GridShape {
   [[nodiscard]] bool contains(int r, int c) const noexcept { return r >= 0 && r < rows && c >= 0 && c < cols; }
   // Cell index of a point, or -1 outside the grid.
   [[nodiscard]] int cell_of(float x, float y) const noexcept {
-    const int r = static_cast<int>(std::floor(x / cell_m)) + vehicle_row;
-    const int c = static_cast<int>(std::floor(y / cell_m)) + vehicle_col;
+    const float fr = std::floor(x / cell_m), fc = std::floor(y / cell_m);
+    // NaN and values past int's range lie outside every grid (and their cast to int would be undefined).
+    if (!(std::fabs(fr) < 1e9f) || !(std::fabs(fc) < 1e9f)) return -1;
+    const int r = static_cast<int>(fr) + vehicle_row;
+    const int c = static_cast<int>(fc) + vehicle_col;
     return contains(r, c) ? index(r, c) : -1;
   }
   // Centre of cell (r, c), metres, vehicle frame.

@@ -117,9 +117,10 @@ PlaneFit reference_vote(const Cloud& c, const std::array<int32_t, kPlaneBins>& c
     hist.fill(0.0f);
     for (std::size_t i : idx) {
       const float h = -(nx * c.x[i] + ny * c.y[i] + nz * c.z[i]);
-      const int b = static_cast<int>((h - kMinH) / kBinH);
-      if (h >= kMinH && b >= 0 && b < kBinsH)
-        hist[static_cast<std::size_t>(b)] += 1.0f / std::max(1.0f, std::hypot(c.x[i], c.y[i]));
+      const float q = (h - kMinH) / kBinH;  // checked before the cast: NaN or huge would be undefined there
+      if (!(h >= kMinH) || !(q < static_cast<float>(kBinsH))) continue;
+      const int b = static_cast<int>(q);
+      if (b < kBinsH) hist[static_cast<std::size_t>(b)] += 1.0f / std::max(1.0f, std::hypot(c.x[i], c.y[i]));
     }
     float best = 0.0f;
     best_bin = -1;
