@@ -13,6 +13,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "pipeline/stages/road_kernels_ground.h"
 #include "pipeline/stages/smoothness_angles.h"
 
 namespace drivable::pipeline {
@@ -70,15 +71,6 @@ void fill_lane(const PointsView& p, std::size_t centre, const int32_t* left, con
   }
 }
 
-// Zero vectors (angle 0, sums unchanged) in `lane` for pairs [from, to).
-void clear_lane(std::size_t lane, int from, int to, AngleBatch& batch) noexcept {
-  for (int k = from; k < to; ++k) {
-    const auto uk = static_cast<std::size_t>(k);
-    batch.ax[uk][lane] = batch.ay[uk][lane] = batch.az[uk][lane] = 0.0f;
-    batch.bx[uk][lane] = batch.by[uk][lane] = batch.bz[uk][lane] = 0.0f;
-  }
-}
-
 // s_a from the angle sum of `pairs` pairs: pi minus the mean angle (the paper's mean, summed nearest first).
 float angle_term(float angle_sum, int pairs) noexcept { return kPi - angle_sum / static_cast<float>(pairs); }
 
@@ -129,9 +121,15 @@ class AngleQueue {
 
   void push(std::size_t pixel, const int32_t* left, const int32_t* right, int pairs) noexcept {
     const auto lane = static_cast<std::size_t>(lanes_);
-    fill_lane(points_, pixel, left, right, pairs, lane, batch_);
+    // The indices only (gathered_angle_sums forms the vectors p -> L_n, p -> R_n of the whole batch).
+    indices_.centre[lane] = static_cast<int32_t>(pixel);
+    for (int k = 0; k < pairs; ++k) {
+      indices_.left[static_cast<std::size_t>(k)][lane] = left[k];
+      indices_.right[static_cast<std::size_t>(k)][lane] = right[k];
+    }
     pixel_[lane] = pixel;
     pairs_[lane] = pairs;
+    indices_.pairs[lane] = pairs;
     batch_pairs_ = std::max(batch_pairs_, pairs);
     if (++lanes_ == kAngleLanes) flush();
   }
@@ -155,12 +153,13 @@ class AngleQueue {
   // Decides every queued pixel; returns the candidates found so far.
   int flush() noexcept {
     if (lanes_ > 0) {
-      for (std::size_t lane = 0; lane < static_cast<std::size_t>(kAngleLanes); ++lane) {
-        const int used = lane < static_cast<std::size_t>(lanes_) ? pairs_[lane] : 0;
-        clear_lane(lane, used, batch_pairs_, batch_);
+      for (std::size_t lane = static_cast<std::size_t>(lanes_); lane < static_cast<std::size_t>(kAngleLanes); ++lane) {
+        indices_.centre[lane] = indices_.centre[0];  // unused lanes: no pairs, a valid centre
+        indices_.pairs[lane] = 0;
       }
       AngleSums sums;
-      angle_sums(batch_, batch_pairs_, sums);
+      gathered_angle_sums(RunCoordinates{points_.x.data(), points_.y.data(), points_.z.data()}, indices_,
+                          batch_pairs_, sums);
       for (std::size_t lane = 0; lane < static_cast<std::size_t>(lanes_); ++lane) {
         if (angle_term(sums[lane], pairs_[lane]) < threshold_) {
           candidate_[pixel_[lane]] = 1;
@@ -177,7 +176,7 @@ class AngleQueue {
   const PointsView& points_;
   float threshold_;
   std::span<uint8_t> candidate_;
-  AngleBatch batch_;  // entries are written before they are read (fill_lane, clear_lane)
+  IndexBatch indices_;  // entries are written before they are read (push, flush)
   std::array<std::size_t, kAngleLanes> pixel_{};
   std::array<int, kAngleLanes> pairs_{};
   int lanes_ = 0, batch_pairs_ = 0, count_ = 0;
@@ -263,74 +262,21 @@ bool too_steep(const PointsView& p, std::size_t a, std::size_t b, float slope, f
 bool is_ground(uint8_t label) noexcept { return label == static_cast<uint8_t>(PointLabel::kGround); }
 bool blocks_road(uint8_t label) noexcept { return label == static_cast<uint8_t>(PointLabel::kObstacle); }
 
-#if defined(__SSE2__)
-// Four lanes of the tests of road_candidates on pixels a .. a + 3 and their neighbours b .. b + 3 (one more beam, or
-// one more column): all-ones where the test holds, the operations of too_steep / squared_distance per lane.
-__m128 too_steep4(const PointsView& p, std::size_t a, std::size_t b, __m128 slope, __m128 tolerance) noexcept {
-  const __m128 sign = _mm_set1_ps(-0.0f);
-  const __m128 dx = _mm_sub_ps(_mm_loadu_ps(p.x.data() + a), _mm_loadu_ps(p.x.data() + b));
-  const __m128 dy = _mm_sub_ps(_mm_loadu_ps(p.y.data() + a), _mm_loadu_ps(p.y.data() + b));
-  const __m128 dz = _mm_andnot_ps(sign, _mm_sub_ps(_mm_loadu_ps(p.z.data() + a), _mm_loadu_ps(p.z.data() + b)));
-  const __m128 limit = _mm_add_ps(_mm_mul_ps(slope, _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)))), tolerance);
-  return _mm_cmpgt_ps(dz, limit);
-}
-
-__m128 near4(const PointsView& p, std::size_t a, std::size_t b) noexcept {
-  const __m128 dx = _mm_sub_ps(_mm_loadu_ps(p.x.data() + a), _mm_loadu_ps(p.x.data() + b));
-  const __m128 dy = _mm_sub_ps(_mm_loadu_ps(p.y.data() + a), _mm_loadu_ps(p.y.data() + b));
-  const __m128 dz = _mm_sub_ps(_mm_loadu_ps(p.z.data() + a), _mm_loadu_ps(p.z.data() + b));
-  const __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
-  return _mm_cmple_ps(d2, _mm_set1_ps(kEq8ReachM * kEq8ReachM));
-}
-
-// All-ones lanes where label[j + lane] == value, lanes 0..3.
-__m128 label_is4(const uint8_t* label, uint8_t value) noexcept {
-  int32_t bytes = 0;
-  std::memcpy(&bytes, label, sizeof bytes);
-  const __m128i zero = _mm_setzero_si128();
-  const __m128i wide = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128(bytes), zero), zero);
-  return _mm_castsi128_ps(_mm_cmpeq_epi32(wide, _mm_set1_epi32(value)));
-}
-#endif
-
 // The Eq. 8 and slope tests of road_candidates for the kAngleLanes pixels i0 .. of one row (columns inside the row,
-// so their left / right neighbours need no wrap): bit lane set where the pixel passes.
+// so their left / right neighbours need no wrap): bit lane set where the pixel passes (road_kernels_ground.h).
 unsigned run_ground_tests(const PointsView& p, std::span<const uint8_t> label, std::size_t i0, std::size_t ucols,
                           bool has_up, bool has_down, float slope, float tolerance_m) noexcept {
-  unsigned keep = 0;
-#if defined(__SSE2__)
-  const auto obstacle = static_cast<uint8_t>(PointLabel::kObstacle), ground = static_cast<uint8_t>(PointLabel::kGround);
-  const __m128 vslope = _mm_set1_ps(slope), vtol = _mm_set1_ps(tolerance_m);
-  for (std::size_t half = 0; half < static_cast<std::size_t>(kAngleLanes); half += 4) {
-    const std::size_t i = i0 + half;
-    // Eq. 8 neighbours only count within kEq8ReachM (see road_candidates).
-    __m128 blocked = _mm_or_ps(_mm_and_ps(label_is4(label.data() + i - 1, obstacle), near4(p, i, i - 1)),
-                               _mm_and_ps(label_is4(label.data() + i + 1, obstacle), near4(p, i, i + 1)));
-    __m128 steep = _mm_setzero_ps();
-    if (has_up) {
-      blocked = _mm_or_ps(blocked, _mm_and_ps(label_is4(label.data() + i + ucols, obstacle), near4(p, i, i + ucols)));
-      steep = _mm_and_ps(label_is4(label.data() + i + ucols, ground), too_steep4(p, i, i + ucols, vslope, vtol));
-    }
-    if (has_down) {
-      blocked = _mm_or_ps(blocked, _mm_and_ps(label_is4(label.data() + i - ucols, obstacle), near4(p, i, i - ucols)));
-      steep = _mm_or_ps(steep, _mm_and_ps(label_is4(label.data() + i - ucols, ground), too_steep4(p, i, i - ucols, vslope, vtol)));
-    }
-    keep |= static_cast<unsigned>(~_mm_movemask_ps(_mm_or_ps(blocked, steep)) & 0xf) << half;
-  }
-#else
-  for (std::size_t lane = 0; lane < static_cast<std::size_t>(kAngleLanes); ++lane) {
-    const std::size_t i = i0 + lane;
-    const uint8_t up = has_up ? label[i + ucols] : uint8_t{0};
-    const uint8_t down = has_down ? label[i - ucols] : uint8_t{0};
-    const auto near = [&](std::size_t j) noexcept { return squared_distance(p, i, j) <= kEq8ReachM * kEq8ReachM; };
-    const bool blocked = (blocks_road(up) && near(i + ucols)) || (blocks_road(down) && near(i - ucols)) ||
-                         (blocks_road(label[i - 1]) && near(i - 1)) || (blocks_road(label[i + 1]) && near(i + 1));
-    const bool steep = (is_ground(up) && too_steep(p, i, i + ucols, slope, tolerance_m)) ||
-                       (is_ground(down) && too_steep(p, i, i - ucols, slope, tolerance_m));
-    if (!blocked && !steep) keep |= 1u << lane;
-  }
-#endif
-  return keep;
+  GroundTestRun run;
+  run.x = p.x.data() + i0;
+  run.y = p.y.data() + i0;
+  run.z = p.z.data() + i0;
+  run.label = label.data() + i0;
+  run.row_stride = static_cast<std::ptrdiff_t>(ucols);
+  run.has_up = has_up;
+  run.has_down = has_down;
+  run.slope = slope;
+  run.tolerance_m = tolerance_m;
+  return pipeline::run_ground_tests(run);
 }
 
 // road_candidates for the eight ground pixels i0 .. i0 + 7 (ground-point index k0 ..) of a run of ground columns

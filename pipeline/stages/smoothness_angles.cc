@@ -1,10 +1,12 @@
 #include "pipeline/stages/smoothness_angles.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -118,16 +120,26 @@ void side_deviations(const GapBatch& batch, int gaps, AngleSums& s_d) noexcept {
 #endif
 }
 
-void side_deviations_counted(const GapBatch& batch, const GapCounts& left_gaps, const GapCounts& right_gaps,
-                             AngleSums& s_d) noexcept {
+namespace {
+
+// The gap counts of side_deviations_counted clamped to [0, kMaxSmoothnessNeighbours]; returns the largest.
+int clamp_gap_counts(const GapCounts& left_gaps, const GapCounts& right_gaps, GapCounts& nl, GapCounts& nr) noexcept {
   const auto clamp_gaps = [](int n) noexcept { return std::clamp(n, 0, kMaxSmoothnessNeighbours); };
-  GapCounts nl{}, nr{};
   int most = 0;
   for (std::size_t lane = 0; lane < static_cast<std::size_t>(kAngleLanes); ++lane) {
     nl[lane] = clamp_gaps(left_gaps[lane]);
     nr[lane] = clamp_gaps(right_gaps[lane]);
     most = std::max({most, nl[lane], nr[lane]});
   }
+  return most;
+}
+
+}  // namespace
+
+void side_deviations_counted_sse2(const GapBatch& batch, const GapCounts& left_gaps, const GapCounts& right_gaps,
+                                  AngleSums& s_d) noexcept {
+  GapCounts nl{}, nr{};
+  const int most = clamp_gap_counts(left_gaps, right_gaps, nl, nr);
 #if defined(__SSE2__)
   const __m128 inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
   const __m128i two = _mm_set1_epi32(2);
@@ -181,6 +193,15 @@ void side_deviations_counted(const GapBatch& batch, const GapCounts& left_gaps, 
     s_d[lane] = std::sqrt(std::min(variance(batch.left, nl[lane]), variance(batch.right, nr[lane])));
   }
 #endif
+}
+
+void side_deviations_counted(const GapBatch& batch, const GapCounts& left_gaps, const GapCounts& right_gaps,
+                             AngleSums& s_d) noexcept {
+  if (avx2_available()) {
+    side_deviations_counted_avx2(batch, left_gaps, right_gaps, s_d);
+  } else {
+    side_deviations_counted_sse2(batch, left_gaps, right_gaps, s_d);
+  }
 }
 
 void run_side_deviations_sse2(const float* left, const float* right, int step, int gaps, AngleSums& s_d) noexcept {
@@ -332,6 +353,32 @@ unsigned run_angle_candidates_sse2(const RunCoordinates& v, int step, int pairs,
   return bits;
 }
 
+void gathered_angle_sums_sse2(const RunCoordinates& v, const IndexBatch& batch, int most, AngleSums& sums) noexcept {
+  AngleBatch filled;
+  const int n = clamp_pairs(most);
+  for (std::size_t lane = 0; lane < static_cast<std::size_t>(kAngleLanes); ++lane) {
+    const auto c = static_cast<std::size_t>(batch.centre[lane]);
+    const float cx = v.x[c], cy = v.y[c], cz = v.z[c];
+    const int used = std::min(clamp_pairs(batch.pairs[lane]), n);
+    for (int k = 0; k < n; ++k) {
+      const auto uk = static_cast<std::size_t>(k);
+      if (k < used) {
+        const auto l = static_cast<std::size_t>(batch.left[uk][lane]), r = static_cast<std::size_t>(batch.right[uk][lane]);
+        filled.ax[uk][lane] = v.x[l] - cx;
+        filled.ay[uk][lane] = v.y[l] - cy;
+        filled.az[uk][lane] = v.z[l] - cz;
+        filled.bx[uk][lane] = v.x[r] - cx;
+        filled.by[uk][lane] = v.y[r] - cy;
+        filled.bz[uk][lane] = v.z[r] - cz;
+      } else {
+        filled.ax[uk][lane] = filled.ay[uk][lane] = filled.az[uk][lane] = 0.0f;
+        filled.bx[uk][lane] = filled.by[uk][lane] = filled.bz[uk][lane] = 0.0f;
+      }
+    }
+  }
+  angle_sums_sse2(filled, n, sums);
+}
+
 #if defined(DRIVABLE_HAVE_AVX2_KERNEL)
 namespace {
 
@@ -388,6 +435,34 @@ __attribute__((target("avx2"))) void angle_sums_avx2(const AngleBatch& batch, in
   _mm256_storeu_ps(sums.data(), acc);
 }
 
+// The batch kernel with the vectors formed from gathered coordinates: per pair the six differences of fill_lane
+// (masked to +0 beyond a lane's pair count, as clear_lane stores), then the operations of angle_sums_avx2.
+__attribute__((target("avx2"))) void gathered_angle_sums_avx2(const RunCoordinates& v, const IndexBatch& batch,
+                                                              int most, AngleSums& sums) noexcept {
+  const int n = clamp_pairs(most);
+  const Avx2Constants k = avx2_constants();
+  const __m256i centre = _mm256_load_si256(reinterpret_cast<const __m256i*>(batch.centre.data()));
+  const __m256 cx = _mm256_i32gather_ps(v.x, centre, 4), cy = _mm256_i32gather_ps(v.y, centre, 4);
+  const __m256 cz = _mm256_i32gather_ps(v.z, centre, 4);
+  const __m256i pairs = _mm256_load_si256(reinterpret_cast<const __m256i*>(batch.pairs.data()));
+  __m256 acc = k.zero;
+  for (int p = 0; p < n; ++p) {
+    const auto up = static_cast<std::size_t>(p);
+    const __m256 used = _mm256_castsi256_ps(_mm256_cmpgt_epi32(pairs, _mm256_set1_epi32(p)));
+    const __m256i li = _mm256_load_si256(reinterpret_cast<const __m256i*>(batch.left[up].data()));
+    const __m256i ri = _mm256_load_si256(reinterpret_cast<const __m256i*>(batch.right[up].data()));
+    // Lanes past their pair count load nothing (their indices may be stale) and become zero vectors.
+    const __m256 ax = _mm256_and_ps(used, _mm256_sub_ps(_mm256_mask_i32gather_ps(k.zero, v.x, li, used, 4), cx));
+    const __m256 ay = _mm256_and_ps(used, _mm256_sub_ps(_mm256_mask_i32gather_ps(k.zero, v.y, li, used, 4), cy));
+    const __m256 az = _mm256_and_ps(used, _mm256_sub_ps(_mm256_mask_i32gather_ps(k.zero, v.z, li, used, 4), cz));
+    const __m256 bx = _mm256_and_ps(used, _mm256_sub_ps(_mm256_mask_i32gather_ps(k.zero, v.x, ri, used, 4), cx));
+    const __m256 by = _mm256_and_ps(used, _mm256_sub_ps(_mm256_mask_i32gather_ps(k.zero, v.y, ri, used, 4), cy));
+    const __m256 bz = _mm256_and_ps(used, _mm256_sub_ps(_mm256_mask_i32gather_ps(k.zero, v.z, ri, used, 4), cz));
+    acc = _mm256_add_ps(acc, pair_angle_avx2(ax, ay, az, bx, by, bz, k));
+  }
+  _mm256_storeu_ps(sums.data(), acc);
+}
+
 // The run kernel's sums in one register.
 static __attribute__((target("avx2"))) inline __m256 run_sums_avx2(const RunCoordinates& v, int step, int pairs) noexcept {
   const int n = clamp_pairs(pairs);
@@ -416,26 +491,96 @@ __attribute__((target("avx2"))) unsigned run_angle_candidates_avx2(const RunCoor
   return static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(term, _mm256_set1_ps(threshold_rad), _CMP_LT_OQ)));
 }
 
-// side_deviation4 eight lanes wide (division and square root are correctly rounded in AVX as in SSE2).
-__attribute__((target("avx2"))) void run_side_deviations_avx2(const float* left, const float* right, int step, int gaps,
-                                                              AngleSums& s_d) noexcept {
-  const int n = std::clamp(gaps, 1, kMaxSmoothnessNeighbours);
-  const std::ptrdiff_t s = step;
-  const __m256 vcount = _mm256_set1_ps(static_cast<float>(n));
+// side_deviation4 eight lanes wide (division and square root are correctly rounded in AVX as in SSE2), for a gap
+// count known at compile time: the loops unroll completely, so the kernel is the loads and arithmetic (the loop
+// control was half of the generic kernel's instructions). The same operations in the same order for every count.
+namespace {
+
+template <int kGaps>
+__attribute__((target("avx2"))) void side_deviations_avx2_fixed(const float* left, const float* right, std::ptrdiff_t s,
+                                                                AngleSums& s_d) noexcept {
+  const __m256 vcount = _mm256_set1_ps(static_cast<float>(kGaps));
   __m256 sum_l = _mm256_setzero_ps(), sum_r = _mm256_setzero_ps();
-  for (int k = 0; k < n; ++k) {
+#pragma GCC unroll 32
+  for (int k = 0; k < kGaps; ++k) {
     sum_l = _mm256_add_ps(sum_l, _mm256_loadu_ps(left - s * (k + 1)));
     sum_r = _mm256_add_ps(sum_r, _mm256_loadu_ps(right + s * (k + 1)));
   }
   const __m256 mean_l = _mm256_div_ps(sum_l, vcount), mean_r = _mm256_div_ps(sum_r, vcount);
   __m256 acc_l = _mm256_setzero_ps(), acc_r = _mm256_setzero_ps();
-  for (int k = 0; k < n; ++k) {
+#pragma GCC unroll 32
+  for (int k = 0; k < kGaps; ++k) {
     const __m256 dl = _mm256_sub_ps(_mm256_loadu_ps(left - s * (k + 1)), mean_l);
     const __m256 dr = _mm256_sub_ps(_mm256_loadu_ps(right + s * (k + 1)), mean_r);
     acc_l = _mm256_add_ps(acc_l, _mm256_mul_ps(dl, dl));
     acc_r = _mm256_add_ps(acc_r, _mm256_mul_ps(dr, dr));
   }
   _mm256_storeu_ps(s_d.data(), _mm256_sqrt_ps(_mm256_min_ps(_mm256_div_ps(acc_l, vcount), _mm256_div_ps(acc_r, vcount))));
+}
+
+using SideDeviationsKernel = void (*)(const float*, const float*, std::ptrdiff_t, AngleSums&) noexcept;
+
+// kFixedSideDeviations[n - 1]: the kernel for n gaps, n in [1, kMaxSmoothnessNeighbours].
+template <std::size_t... kIndex>
+constexpr std::array<SideDeviationsKernel, sizeof...(kIndex)> fixed_side_deviation_kernels(
+    std::index_sequence<kIndex...>) noexcept {
+  return {&side_deviations_avx2_fixed<static_cast<int>(kIndex) + 1>...};
+}
+constexpr auto kFixedSideDeviations =
+    fixed_side_deviation_kernels(std::make_index_sequence<static_cast<std::size_t>(kMaxSmoothnessNeighbours)>());
+
+}  // namespace
+
+__attribute__((target("avx2"))) void run_side_deviations_avx2(const float* left, const float* right, int step, int gaps,
+                                                              AngleSums& s_d) noexcept {
+  const int n = std::clamp(gaps, 1, kMaxSmoothnessNeighbours);
+  kFixedSideDeviations[static_cast<std::size_t>(n - 1)](left, right, step, s_d);
+}
+
+namespace {
+
+// All-ones lanes where gap k counts (k < the lane's count).
+__attribute__((target("avx2"))) inline __m256 gap_counts_avx2(int k, __m256i count) noexcept {
+  return _mm256_castsi256_ps(_mm256_cmpgt_epi32(count, _mm256_set1_epi32(k)));
+}
+
+// acc / f, or +inf in the lanes with fewer than two gaps (the division by a count of 0 or 1 is replaced).
+__attribute__((target("avx2"))) inline __m256 counted_variance_avx2(__m256 acc, __m256 f, __m256i count) noexcept {
+  const __m256 few = _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32(2), count));
+  return _mm256_or_ps(_mm256_and_ps(few, _mm256_set1_ps(std::numeric_limits<float>::infinity())),
+                      _mm256_andnot_ps(few, _mm256_div_ps(acc, f)));
+}
+
+}  // namespace
+
+// side_deviations_counted_sse2 eight lanes wide: the same masks, operations and order per lane.
+__attribute__((target("avx2"))) void side_deviations_counted_avx2(const GapBatch& batch, const GapCounts& left_gaps,
+                                                                  const GapCounts& right_gaps, AngleSums& s_d) noexcept {
+  GapCounts nl{}, nr{};
+  const int most = clamp_gap_counts(left_gaps, right_gaps, nl, nr);
+  const __m256i count_l = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(nl.data()));
+  const __m256i count_r = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(nr.data()));
+  const __m256 fl = _mm256_cvtepi32_ps(count_l), fr = _mm256_cvtepi32_ps(count_r);
+  // Gap k of a lane counts while k < its count: masked to +0, which leaves both sums exactly as they were.
+  __m256 sum_l = _mm256_setzero_ps(), sum_r = _mm256_setzero_ps();
+  for (int k = 0; k < most; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    sum_l = _mm256_add_ps(sum_l, _mm256_and_ps(gap_counts_avx2(k, count_l), _mm256_load_ps(batch.left[uk].data())));
+    sum_r = _mm256_add_ps(sum_r, _mm256_and_ps(gap_counts_avx2(k, count_r), _mm256_load_ps(batch.right[uk].data())));
+  }
+  const __m256 mean_l = _mm256_div_ps(sum_l, fl), mean_r = _mm256_div_ps(sum_r, fr);
+  __m256 acc_l = _mm256_setzero_ps(), acc_r = _mm256_setzero_ps();
+  for (int k = 0; k < most; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    const __m256 dl = _mm256_sub_ps(_mm256_load_ps(batch.left[uk].data()), mean_l);
+    const __m256 dr = _mm256_sub_ps(_mm256_load_ps(batch.right[uk].data()), mean_r);
+    acc_l = _mm256_add_ps(acc_l, _mm256_and_ps(gap_counts_avx2(k, count_l), _mm256_mul_ps(dl, dl)));
+    acc_r = _mm256_add_ps(acc_r, _mm256_and_ps(gap_counts_avx2(k, count_r), _mm256_mul_ps(dr, dr)));
+  }
+  // std::min(l, r) as written (r < l ? r : l), also for NaN.
+  const __m256 vl = counted_variance_avx2(acc_l, fl, count_l), vr = counted_variance_avx2(acc_r, fr, count_r);
+  const __m256 right_less = _mm256_cmp_ps(vr, vl, _CMP_LT_OQ);
+  _mm256_storeu_ps(s_d.data(), _mm256_sqrt_ps(_mm256_or_ps(_mm256_and_ps(right_less, vr), _mm256_andnot_ps(right_less, vl))));
 }
 
 bool avx2_available() noexcept { return kAvx2; }
@@ -445,6 +590,14 @@ void angle_sums(const AngleBatch& batch, int pairs, AngleSums& sums) noexcept {
     angle_sums_avx2(batch, pairs, sums);
   } else {
     angle_sums_sse2(batch, pairs, sums);
+  }
+}
+
+void gathered_angle_sums(const RunCoordinates& v, const IndexBatch& batch, int most, AngleSums& sums) noexcept {
+  if (kAvx2) {
+    gathered_angle_sums_avx2(v, batch, most, sums);
+  } else {
+    gathered_angle_sums_sse2(v, batch, most, sums);
   }
 }
 
@@ -471,6 +624,16 @@ void run_side_deviations(const float* left, const float* right, int step, int ga
 #else
 void angle_sums_avx2(const AngleBatch& batch, int pairs, AngleSums& sums) noexcept {
   angle_sums_sse2(batch, pairs, sums);
+}
+void gathered_angle_sums_avx2(const RunCoordinates& v, const IndexBatch& batch, int most, AngleSums& sums) noexcept {
+  gathered_angle_sums_sse2(v, batch, most, sums);
+}
+void gathered_angle_sums(const RunCoordinates& v, const IndexBatch& batch, int most, AngleSums& sums) noexcept {
+  gathered_angle_sums_sse2(v, batch, most, sums);
+}
+void side_deviations_counted_avx2(const GapBatch& batch, const GapCounts& left_gaps, const GapCounts& right_gaps,
+                                  AngleSums& s_d) noexcept {
+  side_deviations_counted_sse2(batch, left_gaps, right_gaps, s_d);
 }
 void run_angle_sums_avx2(const RunCoordinates& v, int step, int pairs, AngleSums& sums) noexcept {
   run_angle_sums_sse2(v, step, pairs, sums);

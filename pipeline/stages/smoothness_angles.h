@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 
 #include "pipeline/stages/road_candidates.h"
 
@@ -37,6 +38,13 @@ void side_deviations(const GapBatch& batch, int gaps, AngleSums& s_d) noexcept;
 using GapCounts = std::array<int, kAngleLanes>;
 void side_deviations_counted(const GapBatch& batch, const GapCounts& left_gaps, const GapCounts& right_gaps,
                              AngleSums& s_d) noexcept;
+// The kernels behind it (picked as angle_sums picks), for tests that check they agree bit for bit;
+// side_deviations_counted_avx2 only where avx2_available() (SSE2 where not compiled in), the SSE2 one is portable
+// scalar code where no SSE2.
+void side_deviations_counted_sse2(const GapBatch& batch, const GapCounts& left_gaps, const GapCounts& right_gaps,
+                                  AngleSums& s_d) noexcept;
+void side_deviations_counted_avx2(const GapBatch& batch, const GapCounts& left_gaps, const GapCounts& right_gaps,
+                                  AngleSums& s_d) noexcept;
 
 // Per lane: sum over n < pairs (clamped to [0, kMaxSmoothnessNeighbours]) of acos(a_n . b_n / (|a_n| |b_n|)), the
 // cosine of a zero vector taken as 1; acos is the Abramowitz & Stegun 4.4.45 approximation (error < 1e-4 rad).
@@ -63,6 +71,23 @@ struct RunCoordinates {
 void run_angle_sums(const RunCoordinates& v, int step, int pairs, AngleSums& sums) noexcept;
 void run_angle_sums_sse2(const RunCoordinates& v, int step, int pairs, AngleSums& sums) noexcept;  // scalar where no SSE2
 void run_angle_sums_avx2(const RunCoordinates& v, int step, int pairs, AngleSums& sums) noexcept;  // only with AVX2
+
+// Up to kAngleLanes pixels of any beams with their pairs given as pixel indices: centre[lane], and for n <
+// pairs[lane] the pair left[n][lane], right[n][lane]. Entries of pairs a lane does not use are not read; a lane with
+// pairs 0 (an unused lane) must hold a valid centre index.
+struct IndexBatch {
+  using Plane = std::array<std::array<int32_t, kAngleLanes>, kMaxSmoothnessNeighbours>;
+  alignas(32) std::array<int32_t, kAngleLanes> centre;
+  alignas(32) GapCounts pairs;  // each in [0, kMaxSmoothnessNeighbours]
+  alignas(32) Plane left, right;
+};
+
+// angle_sums of the AngleBatch these indices describe (vectors v[left] - v[centre], v[right] - v[centre] for n <
+// pairs[lane], zero vectors beyond; `most` = the largest pairs[lane]): bit for bit, without filling the batch when
+// the AVX2 kernel runs (it gathers the coordinates, masked by the pair counts).
+void gathered_angle_sums(const RunCoordinates& v, const IndexBatch& batch, int most, AngleSums& sums) noexcept;
+void gathered_angle_sums_sse2(const RunCoordinates& v, const IndexBatch& batch, int most, AngleSums& sums) noexcept;
+void gathered_angle_sums_avx2(const RunCoordinates& v, const IndexBatch& batch, int most, AngleSums& sums) noexcept;
 
 // The decision on those sums: bit lane set where pi - sums[lane] / pairs < threshold_rad (s_a of Eq. 9 below
 // S_ath; the division and subtraction of the one-pixel path), pairs >= 1. The AVX2 kernel decides in-register.

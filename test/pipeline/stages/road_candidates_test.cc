@@ -1,7 +1,7 @@
-// road_candidates (Eqs. 8-9) against a per-pixel reference written from the header's contract: the neighbours are
-// searched column by column here, and s_d / s_a come from beam_smoothness. The scenes mix full ground rows (the
-// eight-pixel runs of road_candidates.cc), holes, obstacle labels and strides 1-3, so both of its paths are compared
-// with the reference on every pixel.
+// road_candidates (Eqs. 8-9) against a per-pixel reference written from the header's contract
+// (road_candidates_reference.h: the neighbours searched column by column, s_d / s_a from beam_smoothness). The
+// scenes mix full ground rows (the eight-pixel runs of road_candidates.cc), holes, obstacle labels and strides 1-3,
+// so both of its paths are compared with the reference on every pixel.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "pipeline/stages/road_candidates.h"
+#include "test/pipeline/stages/road_candidates_reference.h"
 
 namespace drivable::pipeline {
 namespace {
@@ -59,48 +60,7 @@ Image make_image(int rows, int cols, unsigned seed, const std::vector<int>& full
 // The contract of road_candidates, pixel by pixel.
 std::vector<uint8_t> reference(const Image& im, std::span<const float> s_dth, std::span<const int32_t> stride,
                                const SmoothnessParams& params) {
-  const int rows = im.rows, cols = im.cols;
-  const float max_slope = std::tan(params.max_slope_deg * (std::numbers::pi_v<float> / 180.0f));
-  const auto at = [&](int row, int c) { return static_cast<std::size_t>(row * cols + ((c % cols) + cols) % cols); };
-  const auto steep = [&](std::size_t a, std::size_t b) {
-    const float dx = im.x[a] - im.x[b], dy = im.y[a] - im.y[b];
-    return std::fabs(im.z[a] - im.z[b]) > max_slope * std::sqrt(dx * dx + dy * dy) + params.slope_tolerance_m;
-  };
-  std::vector<uint8_t> out(im.label.size(), 0);
-  for (int row = 0; row < rows; ++row) {
-    const int step = stride[static_cast<std::size_t>(row)];
-    const int span = params.neighbours * step;
-    for (int c = 0; c < cols; ++c) {
-      const std::size_t i = at(row, c);
-      if (im.label[i] != kGround) continue;
-      const uint8_t up = row + 1 < rows ? im.label[at(row + 1, c)] : kNone;
-      const uint8_t down = row > 0 ? im.label[at(row - 1, c)] : kNone;
-      const auto blocks = [&](uint8_t label, std::size_t j) {
-        const float dx = im.x[i] - im.x[j], dy = im.y[i] - im.y[j], dz = im.z[i] - im.z[j];
-        return label == kObstacle && dx * dx + dy * dy + dz * dz <= kEq8ReachM * kEq8ReachM;
-      };
-      if ((row + 1 < rows && blocks(up, at(row + 1, c))) || (row > 0 && blocks(down, at(row - 1, c))) ||
-          blocks(im.label[at(row, c - 1)], at(row, c - 1)) || blocks(im.label[at(row, c + 1)], at(row, c + 1))) {
-        continue;
-      }
-      if ((up == kGround && steep(i, at(row + 1, c))) || (down == kGround && steep(i, at(row - 1, c)))) continue;
-      // Each neighbour is the nearest ground point at least `step` columns beyond the previous one (the pixel
-      // first), within `span` columns of the pixel, at most params.neighbours per side.
-      std::vector<int32_t> left, right;
-      for (int dir : {-1, 1}) {
-        auto& side = dir < 0 ? left : right;
-        int last = 0;
-        for (int d = 1; d <= span && static_cast<int>(side.size()) < params.neighbours; ++d) {
-          if (d - last < step || im.label[at(row, c + dir * d)] != kGround) continue;
-          side.push_back(static_cast<int32_t>(at(row, c + dir * d)));
-          last = d;
-        }
-      }
-      const Smoothness s = beam_smoothness(im.view(), static_cast<int32_t>(i), left, right);
-      if (s.s_d < s_dth[static_cast<std::size_t>(row)] && s.s_a < params.angle_threshold_rad) out[i] = 1;
-    }
-  }
-  return out;
+  return test::reference_road_candidates(im.view(), im.label, im.rows, im.cols, s_dth, stride, params);
 }
 
 void expect_same_as_reference(const Image& im, const std::vector<float>& s_dth, const std::vector<int32_t>& stride,
