@@ -11,6 +11,9 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(DRIVABLE_FRONT_AVX2)
+#include <immintrin.h>
+#endif
 
 #include "pipeline/stages/back_pixel_runs.h"
 
@@ -73,19 +76,36 @@ std::size_t init_reference_touched(const PointsView& points, std::span<const int
   }
   std::size_t count = 0;
   const std::size_t n = pixel_cell.size();
+  constexpr auto kGroundCell = static_cast<uint8_t>(CellState::kGround);
+  constexpr unsigned kCountLimit = std::numeric_limits<uint16_t>::max();
   // As in init_reference: g holds the sum of the low points (in point order, so the same rounding) until the finish.
   for (std::size_t i = 0; i < n;) {
     // Runs without a cell are skipped sixteen pixels at a time.
-    for (i = next_mapped_pixel(pixel_cell.data(), i, n); i < n && pixel_cell[i] >= 0; ++i) {
+    i = next_mapped_pixel(pixel_cell.data(), i, n);
+    // A range-map row meets a cell in runs of neighbouring pixels: the cell's class, minimum, sum and count are read
+    // once per run and the sum continues in a register, adding the same values in the same order.
+    while (i < n && pixel_cell[i] >= 0) {
       const int32_t cell = pixel_cell[i];
       const auto c = static_cast<std::size_t>(cell);
-      if (cell_state[c] != static_cast<uint8_t>(CellState::kGround)) continue;
-      const float z = points.z[i];
-      if (z - cell_min_z[c] < params.low_band_m) {
-        if (low_count[c] == 0 && count < touched.size()) touched[count++] = cell;
-        g[c] += z;
-        saturating_increment(low_count[c]);
+      if (cell_state[c] != kGroundCell) {
+        while (++i < n && pixel_cell[i] == cell) {
+        }
+        continue;
       }
+      const float min_z = cell_min_z[c];
+      float sum = g[c];
+      unsigned low = 0;
+      do {
+        const float z = points.z[i];
+        if (z - min_z < params.low_band_m) {
+          sum += z;
+          ++low;
+        }
+      } while (++i < n && pixel_cell[i] == cell);
+      if (low == 0) continue;
+      if (low_count[c] == 0 && count < touched.size()) touched[count++] = cell;
+      g[c] = sum;
+      low_count[c] = static_cast<uint16_t>(std::min(kCountLimit, low_count[c] + low));
     }
   }
   const float h = params.height_limit_m;
@@ -324,10 +344,70 @@ void extremum_row_sse2(const float* src, const Window& w, int r, int begin, int 
 }
 #endif
 
+#if defined(DRIVABLE_FRONT_AVX2)
+// extremum_row_sse2's screen and Eq. 7 on eight cells per step (AVX2 where the processor has it): per lane the same
+// operations in the same order (the compares are the ordered ones of SSE2's cmpgt / cmplt / cmpeq), so the same bits.
+// Returns the first column it left to the caller (fewer than eight remain before `end`).
+__attribute__((target("avx2"))) int extremum_row_avx2(const float* src, const Window& w, int r, int begin, int end,
+                                                       const std::array<std::ptrdiff_t, 8>& flat, float* dst) noexcept {
+  const __m256 zero = _mm256_setzero_ps(), inf = _mm256_set1_ps(std::numeric_limits<float>::infinity());
+  const __m256i one_int = _mm256_set1_epi32(1);  // n > 1: two or more positive neighbours
+  int c = begin;
+  for (; c + 8 <= end; c += 8) {
+    const float* p = src + w.at(r, c);
+    const __m256 centre = _mm256_loadu_ps(p);
+    _mm256_storeu_ps(dst + w.at(r, c), centre);
+    const __m256 centre_positive = _mm256_cmp_ps(centre, zero, _CMP_GT_OQ);
+    if (_mm256_movemask_ps(centre_positive) == 0) continue;
+    __m256 lo = inf, hi = zero;
+    __m256i n = _mm256_setzero_si256();
+    for (std::size_t k = 0; k < 8; ++k) {
+      const __m256 x = _mm256_loadu_ps(p + flat[k]);
+      const __m256 positive = _mm256_cmp_ps(x, zero, _CMP_GT_OQ);
+      n = _mm256_sub_epi32(n, _mm256_castps_si256(positive));  // mask -1 per positive neighbour
+      lo = _mm256_min_ps(lo, _mm256_blendv_ps(inf, x, positive));
+      hi = _mm256_max_ps(hi, _mm256_and_ps(positive, x));
+    }
+    const __m256 inside = _mm256_and_ps(_mm256_cmp_ps(centre, hi, _CMP_LT_OQ), _mm256_cmp_ps(centre, lo, _CMP_GT_OQ));
+    const __m256 enough = _mm256_castsi256_ps(_mm256_cmpgt_epi32(n, one_int));
+    const __m256 filtered = _mm256_andnot_ps(inside, _mm256_and_ps(enough, centre_positive));
+    if (_mm256_movemask_ps(filtered) == 0) continue;
+    // All positive neighbours equal: Eq. 7 gives that value.
+    const __m256 flat_top = _mm256_and_ps(filtered, _mm256_cmp_ps(lo, hi, _CMP_EQ_OQ));
+    __m256 out = _mm256_blendv_ps(centre, lo, flat_top);
+    const __m256 work = _mm256_andnot_ps(flat_top, filtered);
+    if (_mm256_movemask_ps(work) != 0) {
+      // A neighbour that is not positive adds exactly 0 to every sum, as in the SSE2 and one-cell paths.
+      __m256 sum = zero;
+      for (std::size_t k = 0; k < 8; ++k) {
+        const __m256 x = _mm256_loadu_ps(p + flat[k]);
+        sum = _mm256_add_ps(sum, _mm256_and_ps(_mm256_cmp_ps(x, zero, _CMP_GT_OQ), x));
+      }
+      const __m256 ave = _mm256_div_ps(sum, _mm256_cvtepi32_ps(n));
+      const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7FFFFFFF));
+      const __m256 xi = _mm256_set1_ps(kXi), one = _mm256_set1_ps(1.0f);
+      __m256 wsum = zero, acc = zero;
+      for (std::size_t k = 0; k < 8; ++k) {
+        const __m256 x = _mm256_loadu_ps(p + flat[k]);
+        const __m256 d = _mm256_add_ps(_mm256_and_ps(_mm256_sub_ps(x, ave), abs_mask), xi);
+        const __m256 wk = _mm256_and_ps(_mm256_cmp_ps(x, zero, _CMP_GT_OQ), _mm256_div_ps(one, _mm256_mul_ps(d, d)));
+        wsum = _mm256_add_ps(wsum, wk);
+        acc = _mm256_add_ps(acc, _mm256_mul_ps(wk, x));
+      }
+      // Lanes outside `work` may divide 0 by 0 here; their NaN is not selected.
+      out = _mm256_blendv_ps(out, _mm256_div_ps(acc, wsum), work);
+    }
+    _mm256_storeu_ps(dst + w.at(r, c), out);
+  }
+  return c;
+}
+#endif
+
 // Eq. 7 for the cells of `out` (grid coordinates) of the grid `w`: neighbours are looked up within the whole grid,
 // so only cells near the grid's edges take the bounds-checked path.
 void extremum_window(const float* src, const Window& w, const CellBox& out, int offset_near, int offset_far,
-                     float* dst) noexcept {
+                     float* dst, bool avx2) noexcept {
+  static_cast<void>(avx2);  // only the x86-64 builds have the AVX2 kernel
   const std::array<int, 4> offsets{-offset_far, -offset_near, offset_near, offset_far};
   const int reach = std::max(std::abs(offset_near), std::abs(offset_far));
   const auto stride = static_cast<std::ptrdiff_t>(w.stride);
@@ -343,7 +423,11 @@ void extremum_window(const float* src, const Window& w, const CellBox& out, int 
     const int inner_end = inner_row ? std::max(inner_begin, std::min(out.col1, w.c1 - reach)) : out.col1;
     for (int c = out.col0; c < inner_begin; ++c) dst[w.at(r, c)] = extremum_cell(src, w, r, c, false, offsets, flat);
 #if defined(__SSE2__)
-    extremum_row_sse2(src, w, r, inner_begin, inner_end, offsets, flat, dst);
+    int vector_end = inner_begin;
+#if defined(DRIVABLE_FRONT_AVX2)
+    if (avx2) vector_end = extremum_row_avx2(src, w, r, inner_begin, inner_end, flat, dst);
+#endif
+    extremum_row_sse2(src, w, r, vector_end, inner_end, offsets, flat, dst);
 #else
     for (int c = inner_begin; c < inner_end; ++c) dst[w.at(r, c)] = extremum_cell(src, w, r, c, true, offsets, flat);
 #endif
@@ -355,13 +439,26 @@ void extremum_window(const float* src, const Window& w, const CellBox& out, int 
 
 void extremum_filter(std::span<const float> src, int rows, int cols, int offset_near, int offset_far,
                      std::span<float> dst) noexcept {
+  extremum_filter(src, rows, cols, offset_near, offset_far, dst, front_simd_best());
+}
+
+void extremum_filter(std::span<const float> src, int rows, int cols, int offset_near, int offset_far,
+                     std::span<float> dst, FrontSimd simd) noexcept {
   extremum_window(src.data(), Window{0, rows, 0, cols, static_cast<std::size_t>(std::max(cols, 0))},
-                  CellBox{0, rows, 0, cols}, offset_near, offset_far, dst.data());
+                  CellBox{0, rows, 0, cols}, offset_near, offset_far, dst.data(), simd == FrontSimd::kAvx2 && front_avx2_available());
 }
 
 void extremum_filter_box(std::span<const float> src, const GridShape& grid, const CellBox& box, int offset_near,
                          int offset_far, std::span<float> dst) noexcept {
-  if (!box.empty()) extremum_window(src.data(), window_of(CellBox::whole(grid), grid), box, offset_near, offset_far, dst.data());
+  extremum_filter_box(src, grid, box, offset_near, offset_far, dst, front_simd_best());
+}
+
+void extremum_filter_box(std::span<const float> src, const GridShape& grid, const CellBox& box, int offset_near,
+                         int offset_far, std::span<float> dst, FrontSimd simd) noexcept {
+  if (!box.empty()) {
+    extremum_window(src.data(), window_of(CellBox::whole(grid), grid), box, offset_near, offset_far, dst.data(),
+                    simd == FrontSimd::kAvx2 && front_avx2_available());
+  }
 }
 
 int label_points(const PointsView& points, std::span<const int32_t> pixel_cell, std::span<const float> g,
@@ -421,10 +518,52 @@ void mark_obstacle_cells(std::span<const uint8_t> cell_state, std::span<const ui
 
 namespace {
 
+#if defined(DRIVABLE_FRONT_AVX2)
+// Byte k of kSpreadBits[m] is bit k of m: eight lane masks to eight flag bytes.
+constexpr std::array<uint64_t, 256> kSpreadBits = [] {
+  std::array<uint64_t, 256> t{};
+  for (unsigned m = 0; m < 256; ++m)
+    for (unsigned k = 0; k < 8; ++k) t[m] |= static_cast<uint64_t>((m >> k) & 1u) << (8 * k);
+  return t;
+}();
+
+// step_flags_row's vector loop eight cells per step (AVX2 where the processor has it): the same compares per lane
+// (ordered greater-than, as SSE2's cmpgt and the scalar '>'). Writes the flags of columns [0, returned) and returns
+// the first column it left (fewer than ten remain).
+// The lanes where a and b are both positive and differ by more than `limit`, as bits.
+__attribute__((target("avx2"))) inline unsigned step8(__m256 a_positive, __m256 a, __m256 b, __m256 limit) noexcept {
+  const __m256 zero = _mm256_setzero_ps();
+  const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7FFFFFFF));
+  const __m256 both = _mm256_and_ps(a_positive, _mm256_cmp_ps(b, zero, _CMP_GT_OQ));
+  const __m256 step = _mm256_and_ps(both, _mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(a, b), abs_mask), limit, _CMP_GT_OQ));
+  return static_cast<unsigned>(_mm256_movemask_ps(step));
+}
+
+__attribute__((target("avx2"))) int step_flags_row_avx2(const float* __restrict row, const float* __restrict down1,
+                                                         const float* __restrict down2, int cols, float limit1,
+                                                         float limit2, uint8_t* __restrict flags) noexcept {
+  const __m256 zero = _mm256_setzero_ps(), l1 = _mm256_set1_ps(limit1), l2 = _mm256_set1_ps(limit2);
+  int c = 0;
+  for (; c + 10 <= cols; c += 8) {
+    const __m256 a = _mm256_loadu_ps(row + c);
+    const __m256 a_positive = _mm256_cmp_ps(a, zero, _CMP_GT_OQ);
+    uint64_t packed = 0;
+    if (_mm256_movemask_ps(a_positive) != 0) {
+      packed = kSpreadBits[step8(a_positive, a, _mm256_loadu_ps(row + c + 1), l1)] |
+               kSpreadBits[step8(a_positive, a, _mm256_loadu_ps(row + c + 2), l2)] << 1;
+      if (down1 != nullptr) packed |= kSpreadBits[step8(a_positive, a, _mm256_loadu_ps(down1 + c), l1)] << 2;
+      if (down2 != nullptr) packed |= kSpreadBits[step8(a_positive, a, _mm256_loadu_ps(down2 + c), l2)] << 3;
+    }
+    std::memcpy(flags + c, &packed, sizeof packed);
+  }
+  return c;
+}
+#endif
+
 // Step flags of one row (bits 0-3 = right 1, right 2, down 1, down 2 is a step, as in mark_steps), every column
 // written. `down1` / `down2` are the rows below, or null past the last row.
 void step_flags_row(const float* __restrict row, const float* __restrict down1, const float* __restrict down2, int cols,
-                    float limit1, float limit2, uint8_t* __restrict flags) noexcept {
+                    float limit1, float limit2, uint8_t* __restrict flags, bool avx2) noexcept {
   const auto is_step = [](float a, float b, float limit) noexcept {
     return static_cast<unsigned>((a > 0.0f) & (b > 0.0f) & (std::fabs(a - b) > limit));
   };
@@ -438,6 +577,10 @@ void step_flags_row(const float* __restrict row, const float* __restrict down1, 
     flags[c] = static_cast<uint8_t>(f);
   };
   int c = 0;
+#if defined(DRIVABLE_FRONT_AVX2)
+  if (avx2) c = step_flags_row_avx2(row, down1, down2, cols, limit1, limit2, flags);
+#endif
+  static_cast<void>(avx2);  // only the x86-64 builds have the AVX2 kernel
 #if defined(__SSE2__)
   // Four cells at a time while the pair two to the right is inside the row. Every pair needs a > 0, so a block
   // without a positive cell has no flag (most of the grid).
@@ -472,7 +615,8 @@ namespace {
 
 // mark_steps over the window: flags, marks and the final 0 / 1 only inside it. A pair that leaves the window has a
 // 0 end, which is never a step, so no mark lands outside.
-int mark_steps_window(const float* g, const Window& w, const GroundModelParams& params, uint8_t* step) noexcept {
+int mark_steps_window(const float* g, const Window& w, const GroundModelParams& params, uint8_t* step,
+                      bool avx2) noexcept {
   if (w.rows() <= 0 || w.cols() <= 0) return 0;
   // In grey levels: the threshold scales like the heights (Eq. 5).
   const float limit1 = params.max_step_m * 255.0f / params.height_limit_m;
@@ -484,7 +628,7 @@ int mark_steps_window(const float* g, const Window& w, const GroundModelParams& 
   for (int r = w.r0; r < w.r1; ++r) {
     const float* row = g + w.at(r, w.c0);
     step_flags_row(row, r + 1 < w.r1 ? row + row_stride : nullptr, r + 2 < w.r1 ? row + 2 * row_stride : nullptr,
-                   w.cols(), limit1, limit2, step + w.at(r, w.c0));
+                   w.cols(), limit1, limit2, step + w.at(r, w.c0), avx2);
   }
   const auto mark_from = [&](std::size_t a, std::size_t stride, int span, float limit) noexcept {
     const std::size_t b = a + stride * static_cast<std::size_t>(span);
@@ -553,12 +697,19 @@ int mark_steps_window(const float* g, const Window& w, const GroundModelParams& 
 int mark_steps(std::span<const float> g, int rows, int cols, const GroundModelParams& params,
                std::span<uint8_t> step) noexcept {
   return mark_steps_window(g.data(), Window{0, rows, 0, cols, static_cast<std::size_t>(std::max(cols, 0))}, params,
-                           step.data());
+                           step.data(), front_avx2_available());
 }
 
 int mark_steps_box(std::span<const float> g, const GridShape& grid, const CellBox& box, const GroundModelParams& params,
                    std::span<uint8_t> step) noexcept {
-  return box.empty() ? 0 : mark_steps_window(g.data(), window_of(box, grid), params, step.data());
+  return mark_steps_box(g, grid, box, params, step, front_simd_best());
+}
+
+int mark_steps_box(std::span<const float> g, const GridShape& grid, const CellBox& box, const GroundModelParams& params,
+                   std::span<uint8_t> step, FrontSimd simd) noexcept {
+  return box.empty() ? 0
+                     : mark_steps_window(g.data(), window_of(box, grid), params, step.data(),
+                                         simd == FrontSimd::kAvx2 && front_avx2_available());
 }
 
 CellBox box_of_cells(std::span<const int32_t> cells, const GridShape& grid) noexcept {

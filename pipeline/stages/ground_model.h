@@ -9,6 +9,7 @@
 #include <span>
 
 #include "pipeline/stages/elevation_map.h"
+#include "pipeline/stages/front_simd.h"
 
 namespace drivable::pipeline {
 
@@ -71,6 +72,14 @@ void extremum_filter(std::span<const float> src, int rows, int cols, int offset_
 void extremum_filter_box(std::span<const float> src, const GridShape& grid, const CellBox& box, int offset_near,
                          int offset_far, std::span<float> dst) noexcept;
 
+// extremum_filter and extremum_filter_box with the vector kernel chosen (FrontSimd::kAvx2 runs eight cells per step
+// where the processor has AVX2, else the SSE2 path; the two-argument-shorter forms take front_simd_best()). Every
+// choice gives the same bits.
+void extremum_filter(std::span<const float> src, int rows, int cols, int offset_near, int offset_far,
+                     std::span<float> dst, FrontSimd simd) noexcept;
+void extremum_filter_box(std::span<const float> src, const GridShape& grid, const CellBox& box, int offset_near,
+                         int offset_far, std::span<float> dst, FrontSimd simd) noexcept;
+
 // Eq. 4: a point is ground when |M_g(x, y) - z| < Z_th with M_g from G of its cell; a point in a cell with G = 0 is an
 // obstacle. Also counts the labels per cell. Returns the number of ground points.
 int label_points(const PointsView& points, std::span<const int32_t> pixel_cell, std::span<const float> g,
@@ -94,6 +103,10 @@ int mark_steps(std::span<const float> g, int rows, int cols, const GroundModelPa
 // leaves the rest of step alone. Returns the number of marked cells.
 int mark_steps_box(std::span<const float> g, const GridShape& grid, const CellBox& box, const GroundModelParams& params,
                    std::span<uint8_t> step) noexcept;
+// mark_steps_box with the vector kernel of the flag pass chosen (FrontSimd::kAvx2: eight cells per step where the
+// processor has AVX2); the same marks for every choice.
+int mark_steps_box(std::span<const float> g, const GridShape& grid, const CellBox& box, const GroundModelParams& params,
+                   std::span<uint8_t> step, FrontSimd simd) noexcept;
 
 // The bounding box of the cells listed in `cells` (flat indices of `grid`); empty for an empty list.
 [[nodiscard]] CellBox box_of_cells(std::span<const int32_t> cells, const GridShape& grid) noexcept;

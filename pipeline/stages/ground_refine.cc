@@ -229,8 +229,9 @@ int label_refine_discount_cleared(const PointsView& points, std::span<const int3
   const float h = model.height_limit_m;
   const float max_rise_g = params.max_rise_m * 255.0f / h;
   // A cell of 65535 points or more (where the two calls' counts may saturate) holds at least a third of them, more
-  // than 2^14, as ground, as counted obstacles or as taken-out obstacles: then some count reaches 2^14 (it sets bit 14
-  // or 15 of the OR of all counts on its way, before it could wrap) or the taken-out total does.
+  // than 2^14, as ground, as counted obstacles or as taken-out obstacles: then some count reaches 2^14 or the
+  // taken-out total does. Counts are added per run of pixels in one cell, in 32 bits: a count reaches 2^14 here
+  // exactly when one of the two calls' counts passes it, so the OR of the sums tells the same.
   constexpr int kCountBits = 14;
   constexpr auto kObstacleCell = static_cast<uint8_t>(CellState::kObstacle);
   unsigned counts_seen = 0;
@@ -239,27 +240,47 @@ int label_refine_discount_cleared(const PointsView& points, std::span<const int3
   for (std::size_t i = 0; i < n;) {
     const std::size_t mapped = next_mapped_pixel(pixel_cell.data(), i, n);
     for (; i < mapped; ++i) point_label[i] = static_cast<uint8_t>(PointLabel::kNone);
-    for (; i < n && pixel_cell[i] >= 0; ++i) {
-      const auto c = static_cast<std::size_t>(pixel_cell[i]);
-      const float gv = g[c], z = points.z[i];
-      // label_and_refine_points_cleared's tests in its order, then discount_overhead_obstacles' for obstacle points.
+    // A range-map row meets a cell in runs of neighbouring pixels (several per cell at short range): what depends on
+    // the cell only (its model height, whether it is a tall obstacle cell, its window floor) is read once per run.
+    while (i < n && pixel_cell[i] >= 0) {
+      const int32_t cell = pixel_cell[i];
+      const auto c = static_cast<std::size_t>(cell);
+      const float gv = g[c];
+      const bool positive = gv > 0.0f;
       const float model_z = height_from_g(gv, h);
-      bool is_ground = gv > 0.0f && std::fabs(model_z - z) < model.point_ground_m;
-      if (is_ground) {
-        const float floor = cached_floor(g, rows, cols, radius, inv_cols, c, floor_cache, scan);
-        is_ground = g_from_height(z, h) - floor <= max_rise_g;
-      }
-      if (is_ground && cell_state[c] == kObstacleCell && !(cell_max_z[c] - cell_min_z[c] <= params.tall_spread_m)) {
-        is_ground = z - cell_min_z[c] < model.low_band_m;
-      }
-      point_label[i] = is_ground ? kGround : kObstacle;
-      ground += is_ground ? 1 : 0;
-      // Below the saturation limit counting a point and taking it out again is not counting it.
-      if (!is_ground && gv > 0.0f && !(z - model_z <= clearance_m)) {
-        ++taken;
-        continue;
-      }
-      counts_seen |= ++(is_ground ? cell_ground_points[c] : cell_obstacle_points[c]);
+      // split_obstacle_cells' cell test: a Max-Min obstacle cell taller than a kerb.
+      const bool tall = cell_state[c] == kObstacleCell && !(cell_max_z[c] - cell_min_z[c] <= params.tall_spread_m);
+      const float min_z = cell_min_z[c];
+      float floor = 0.0f;
+      bool have_floor = false;
+      unsigned ground_run = 0, obstacle_run = 0;
+      do {
+        const float z = points.z[i];
+        // label_and_refine_points_cleared's tests in its order, then discount_overhead_obstacles' for obstacle points.
+        bool is_ground = positive && std::fabs(model_z - z) < model.point_ground_m;
+        if (is_ground) {
+          if (!have_floor) {
+            floor = cached_floor(g, rows, cols, radius, inv_cols, c, floor_cache, scan);
+            have_floor = true;
+          }
+          is_ground = g_from_height(z, h) - floor <= max_rise_g;
+        }
+        if (is_ground && tall) is_ground = z - min_z < model.low_band_m;
+        point_label[i] = is_ground ? kGround : kObstacle;
+        if (is_ground) {
+          ++ground_run;
+        } else if (positive && !(z - model_z <= clearance_m)) {
+          ++taken;  // below the saturation limit counting a point and taking it out again is not counting it
+        } else {
+          ++obstacle_run;
+        }
+      } while (++i < n && pixel_cell[i] == cell);
+      ground += static_cast<int>(ground_run);
+      const unsigned ground_sum = cell_ground_points[c] + ground_run;
+      const unsigned obstacle_sum = cell_obstacle_points[c] + obstacle_run;
+      cell_ground_points[c] = static_cast<uint16_t>(ground_sum);
+      cell_obstacle_points[c] = static_cast<uint16_t>(obstacle_sum);
+      counts_seen |= ground_sum | obstacle_sum;
     }
   }
   if ((counts_seen >> kCountBits) == 0 && (taken >> kCountBits) == 0) return ground;

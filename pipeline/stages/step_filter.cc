@@ -3,6 +3,10 @@
 #include <cmath>
 #include <cstdlib>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace drivable::pipeline {
 namespace {
 // E18 applies within +-11 degrees of the vehicle's heading or its reverse (|x| >= 5 |y|), where a kerb seen by a
@@ -27,21 +31,33 @@ int drop_radial_fill_steps(std::span<const float> g, std::span<const uint16_t> c
   int cleared = 0;
   for (int r = box.row0; r < box.row1; ++r) {
     const int dx = std::abs(r - grid.vehicle_row);
-    for (int c = box.col0; c < box.col1; ++c) {
+    const auto one_cell = [&](int c) noexcept {
       const auto i = static_cast<std::size_t>(grid.index(r, c));
-      if (!step_cell[i]) continue;
+      if (!step_cell[i]) return;
       const bool ahead = dx >= std::abs(c - grid.vehicle_col);
       // E18: straight ahead and behind, a kerb along the road steps tangentially, so a radial step is a fill seam
       // there even on a cell with returns (a ring on a grade); further aside such a kerb may step radially.
-      if (cell_points[i] != 0 && dx < kSeamConeRatio * std::abs(c - grid.vehicle_col)) continue;
+      if (cell_points[i] != 0 && dx < kSeamConeRatio * std::abs(c - grid.vehicle_col)) return;
       const int tr = ahead ? 0 : 1, tc = ahead ? 1 : 0;
       const float h = g[i];
       if (steps(h, at(r - tr, c - tc), step1) || steps(h, at(r + tr, c + tc), step1) ||
           steps(h, at(r - 2 * tr, c - 2 * tc), step2) || steps(h, at(r + 2 * tr, c + 2 * tc), step2))
-        continue;
+        return;
       step_cell[i] = 0;
       ++cleared;
+    };
+    int c = box.col0;
+#if defined(__SSE2__)
+    // Step cells are few: sixteen cells without one are skipped per compare. A cell's test reads g and cell_points
+    // only, never the marks this pass clears, so the order of the cells does not matter.
+    const uint8_t* marks = step_cell.data() + static_cast<std::size_t>(grid.index(r, 0));
+    for (; c + 16 <= box.col1; c += 16) {
+      const __m128i block = _mm_loadu_si128(reinterpret_cast<const __m128i*>(marks + c));
+      if (_mm_movemask_epi8(_mm_cmpeq_epi8(block, _mm_setzero_si128())) == 0xFFFF) continue;
+      for (int k = c; k < c + 16; ++k) one_cell(k);
     }
+#endif
+    for (; c < box.col1; ++c) one_cell(c);
   }
   return cleared;
 }

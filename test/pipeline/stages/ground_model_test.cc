@@ -67,14 +67,10 @@ TEST(ElevationMap, MaxMinClassesCells) {
   EXPECT_EQ(state[static_cast<std::size_t>(kTiny.index(3, 3))], static_cast<uint8_t>(CellState::kUnknown));
 }
 
-TEST(GroundModel, ReferenceOfEquation5UsesTheLowPointsOnly) {
-  Cloud c;
-  // One ground cell with z = 0.00, 0.03, 0.10: L = {0.00, 0.03} (within vh_th = 0.05 of the minimum), mean 0.015,
-  // G = 255 / 5 * (0.015 + 2.5) = 128.265.
-  c.add(0.05f, 0.05f, 0.00f);
-  c.add(0.06f, 0.05f, 0.03f);
-  c.add(0.07f, 0.05f, 0.10f);
-  std::vector<int32_t> pixel_cell(3);
+// G per cell of kTiny from the points of `c`: project, classify (0.15 m), then the reference of Eq. 5 with the
+// default parameters.
+std::vector<float> reference_of(const Cloud& c) {
+  std::vector<int32_t> pixel_cell(c.view().size());
   std::vector<float> mn(kTiny.cells()), mx(kTiny.cells()), g(kTiny.cells());
   std::vector<uint16_t> n(kTiny.cells()), low(kTiny.cells());
   std::vector<uint8_t> state(kTiny.cells());
@@ -82,6 +78,17 @@ TEST(GroundModel, ReferenceOfEquation5UsesTheLowPointsOnly) {
   project_points(c.view(), kTiny, pixel_cell, stats);
   classify_cells(stats, 0.15f, state);
   init_reference(c.view(), pixel_cell, state, mn, GroundModelParams{}, low, g);
+  return g;
+}
+
+TEST(GroundModel, ReferenceOfEquation5UsesTheLowPointsOnly) {
+  Cloud c;
+  // One ground cell with z = 0.00, 0.03, 0.10: L = {0.00, 0.03} (within vh_th = 0.05 of the minimum), mean 0.015,
+  // G = 255 / 5 * (0.015 + 2.5) = 128.265.
+  c.add(0.05f, 0.05f, 0.00f);
+  c.add(0.06f, 0.05f, 0.03f);
+  c.add(0.07f, 0.05f, 0.10f);
+  const std::vector<float> g = reference_of(c);
   EXPECT_NEAR(g[static_cast<std::size_t>(kTiny.index(1, 1))], 128.265f, 1e-3f);
   EXPECT_EQ(g[static_cast<std::size_t>(kTiny.index(0, 0))], 0.0f);
   EXPECT_NEAR(height_from_g(g[static_cast<std::size_t>(kTiny.index(1, 1))], 5.0f), 0.015f, 1e-5f);
@@ -93,14 +100,7 @@ TEST(GroundModel, ReferenceKeepsGroundAboveHalfTheHeightLimitAndDropsGroundBelow
   Cloud c;
   c.add(0.05f, 0.05f, 3.0f);
   c.add(0.25f, 0.05f, -2.6f);
-  std::vector<int32_t> pixel_cell(2);
-  std::vector<float> mn(kTiny.cells()), mx(kTiny.cells()), g(kTiny.cells());
-  std::vector<uint16_t> n(kTiny.cells()), low(kTiny.cells());
-  std::vector<uint8_t> state(kTiny.cells());
-  const CellStats stats{mn, mx, n};
-  project_points(c.view(), kTiny, pixel_cell, stats);
-  classify_cells(stats, 0.15f, state);
-  init_reference(c.view(), pixel_cell, state, mn, GroundModelParams{}, low, g);
+  const std::vector<float> g = reference_of(c);
   EXPECT_NEAR(g[static_cast<std::size_t>(kTiny.index(1, 1))], 280.5f, 1e-3f);
   EXPECT_EQ(g[static_cast<std::size_t>(kTiny.index(2, 1))], 0.0f);
 }
