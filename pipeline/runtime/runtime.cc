@@ -117,9 +117,9 @@ Runtime::Runtime(const config::Config& config, std::vector<SensorSetup> sensors,
   for (const auto& st : stages_) {
     if (!st) throw std::invalid_argument("runtime: the stage factory returned an empty stage");
     stage_names_.emplace_back(st->name());
-    stage_hist_.push_back(std::make_unique<LatencyHistogram>());
   }
-  stage_ns_.assign(stages_.size(), 0);
+  chain_timing_ = std::make_unique<ChainTiming>(stages_.size());
+  stage_samples_.assign(stages_.size(), StageSample{});
   encoder_ = std::make_unique<output::GridEncoder>(config.grid, output::GridEncoderOptions::from(config.output));
   auto sender_options = output::GridSenderOptions::from(config.output, options_.output_pcap);
   sender_options.network = options_.send_network;
@@ -390,9 +390,9 @@ void Runtime::perception_loop() noexcept {
         const int64_t t = monotonic_ns();
         f.times.dequeued_ns = t;
         queue_hist_.record(t - f.times.completed_ns);
-        runner_->run(f, stage_ns_);
+        const ChainSample whole = runner_->run_measured(f, stage_samples_);
         f.times.perceived_ns = monotonic_ns();
-        for (std::size_t k = 0; k < stages_.size(); ++k) stage_hist_[k]->record(stage_ns_[k]);
+        chain_timing_->record(stage_samples_, f.times.perceived_ns - t, whole);
         apply_reconfiguration();  // between two scans, never during process()
       }
       (void)perceived_->push(out);  // capacity = every frame: cannot fail
@@ -418,6 +418,7 @@ void Runtime::output_loop() noexcept {
     }
     if (!h.dropped) {
       Frame& f = *h.frame;
+      const ThreadUsage used_before = ThreadUsage::now();
       output::GridFrameMeta meta;
       meta.sequence = sequence_;
       meta.scan_time_ns = f.scan.end_time_ns;
@@ -440,6 +441,9 @@ void Runtime::output_loop() noexcept {
         encode_errors_.fetch_add(1, std::memory_order_relaxed);
       }
       f.times.sent_ns = monotonic_ns();
+      const ThreadUsage used = ThreadUsage::now() - used_before;
+      output_cpu_hist_.record(used.cpu_ns);
+      if (used.involuntary_switches > 0) output_preempted_.fetch_add(1, std::memory_order_relaxed);
       output_hist_.record(f.times.sent_ns - f.times.perceived_ns);
       e2e_hist_.record(f.times.sent_ns - f.times.completed_ns);
       processed_.fetch_add(1, std::memory_order_relaxed);
@@ -529,8 +533,13 @@ LatencyReport Runtime::report() const {
   LatencyReport r;
   r.end_to_end = e2e_hist_.snapshot();
   r.stages.push_back({"queue", queue_hist_.snapshot(), st.scans_dropped_behind + st.scans_dropped_no_frame});
-  for (std::size_t k = 0; k < stages_.size(); ++k) r.stages.push_back({stage_names_[k], stage_hist_[k]->snapshot(), 0});
+  for (std::size_t k = 0; k < stages_.size(); ++k) r.stages.push_back({stage_names_[k], chain_timing_->stage_wall(k), 0});
   r.stages.push_back({"output", output_hist_.snapshot(), st.encode_errors});
+  for (std::size_t k = 0; k < stages_.size(); ++k) {
+    r.stage_cpu.push_back({stage_names_[k], chain_timing_->stage_cpu(k), chain_timing_->stage_preempted(k)});
+  }
+  r.stage_cpu.push_back({"output", output_cpu_hist_.snapshot(), output_preempted_.load(std::memory_order_relaxed)});
+  r.chain = chain_timing_->chain();
   r.scans_processed = st.scans_processed;
   r.scans_dropped = st.scans_dropped_behind + st.scans_dropped_no_frame;
   r.scans_incomplete = st.scans_incomplete;

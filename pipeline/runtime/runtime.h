@@ -12,8 +12,8 @@
 // processed and the output is byte-identical run to run.
 //
 // Construction and start/stop are setup code (may throw, allocate, log through the warning callback); after
-// start-up the threads (and the perception lane) do not allocate, lock or make syscalls other than socket/pcap I/O
-// and futex waits when idle.
+// start-up the threads (and the perception lane) do not allocate, lock or make syscalls other than socket/pcap I/O,
+// futex waits when idle, and the two clock reads per stage and scan of the CPU-time report (cpu_clock.h).
 #pragma once
 
 #include <atomic>
@@ -30,6 +30,7 @@
 #include "drivers/common/scan_assembler.h"
 #include "pipeline/output/grid_encoder.h"
 #include "pipeline/output/grid_sender.h"
+#include "pipeline/runtime/chain_timing.h"
 #include "pipeline/runtime/doorbell.h"
 #include "pipeline/runtime/drop_policy.h"
 #include "pipeline/runtime/frame_pool.h"
@@ -174,13 +175,15 @@ class Runtime {
   std::vector<std::unique_ptr<Sensor>> sensors_;
   StageList stages_;
   std::vector<std::string> stage_names_;
-  std::vector<std::unique_ptr<LatencyHistogram>> stage_hist_;
-  std::vector<int64_t> stage_ns_;       // perception thread: durations of the scan being processed, per stage
+  std::unique_ptr<ChainTiming> chain_timing_;  // per-stage wall and CPU time, preemption, the chain as a whole
+  std::vector<StageSample> stage_samples_;     // perception thread: the scan being processed, per stage
   std::unique_ptr<Lane> lane_;          // started by start() when options_.lanes >= 2 and there are 2+ CPUs
   std::unique_ptr<LaneRunner> runner_;  // built by start()
   LatencyHistogram queue_hist_;   // rotation complete -> perception took it
   LatencyHistogram output_hist_;  // last stage done -> last datagram handed to the kernel
   LatencyHistogram e2e_hist_;
+  LatencyHistogram output_cpu_hist_;  // output thread's CPU time per scan (encode + send)
+  std::atomic<uint64_t> output_preempted_{0};
   std::unique_ptr<HandoffRing> ready_;
   std::unique_ptr<HandoffRing> perceived_;
   Doorbell ready_bell_, perceived_bell_, free_bell_;

@@ -75,7 +75,7 @@ void Lane::loop() noexcept {
 // --------------------------------------------------------------------------------------------------------------- runner
 
 LaneRunner::LaneRunner(StageList& stages, Lane* lane, Options options)
-    : stages_(stages), lane_(lane), options_(options) {
+    : stages_(stages), lane_(lane), options_(options), samples_(stages.size()) {
   const int road = index_of(stages_, "road");
   const int reachable = index_of(stages_, "reachable");
   // Only the pair the data flow allows (see stage_lanes.h): anything else runs in order.
@@ -85,45 +85,79 @@ LaneRunner::LaneRunner(StageList& stages, Lane* lane, Options options)
   }
 }
 
-void LaneRunner::run_serial(std::size_t begin, std::size_t end, Frame& frame, std::span<int64_t> stage_ns) noexcept {
-  int64_t t = stage_ns.empty() ? 0 : monotonic_ns();
+LaneRunner::Mark LaneRunner::mark(Measure measure) noexcept {
+  Mark m;
+  if (measure == Measure::kNone) return m;
+  m.wall_ns = monotonic_ns();
+  if (measure == Measure::kUsage) m.usage = ThreadUsage::now();
+  return m;
+}
+
+StageSample LaneRunner::between(const Mark& from, const Mark& to) noexcept {
+  const ThreadUsage used = to.usage - from.usage;
+  return StageSample{to.wall_ns - from.wall_ns, used.cpu_ns, used.involuntary_switches};
+}
+
+LaneRunner::Mark LaneRunner::run_serial(std::size_t begin, std::size_t end, Frame& frame, Mark at) noexcept {
   for (std::size_t k = begin; k < end; ++k) {
     stages_[k]->process(frame);
-    if (stage_ns.empty()) continue;
-    const int64_t t1 = monotonic_ns();
-    stage_ns[k] = t1 - t;
-    t = t1;
+    const Mark next = mark(measure_);
+    samples_[k] = between(at, next);
+    at = next;
   }
+  return at;
 }
 
 void LaneRunner::run_on_lane(void* self) noexcept {
   auto& r = *static_cast<LaneRunner*>(self);
-  const int64_t t0 = monotonic_ns();
+  const Mark start = mark(r.measure_);
   r.stages_[static_cast<std::size_t>(r.reachable_)]->process(*r.lane_frame_);
-  r.lane_ns_ = monotonic_ns() - t0;
+  r.lane_sample_ = between(start, mark(r.measure_));
+  if (r.measure_ != Measure::kUsage) return;
+  const int64_t delay = thread_run_delay_ns();
+  r.lane_delay_ = delay - (r.lane_delay_mark_ < 0 ? delay : r.lane_delay_mark_);
+  r.lane_delay_mark_ = delay;
 }
 
-void LaneRunner::run(Frame& frame, std::span<int64_t> stage_ns) noexcept {
+ChainSample LaneRunner::run_all(Frame& frame) noexcept {
+  const bool usage = measure_ == Measure::kUsage;
+  const int64_t delay_start = usage ? thread_run_delay_ns() : 0;
+  const Mark start = mark(measure_);
+  const auto whole = [&](const Mark& end, const ChainSample& lane) {
+    if (!usage) return ChainSample{};
+    return ChainSample{between(start, end).involuntary_switches + lane.involuntary_switches,
+                       thread_run_delay_ns() - delay_start + lane.run_delay_ns};
+  };
   const auto& b = frame.perception;
-  const bool fork = forks() && b.image_rows == options_.image_rows && b.image_cols == options_.image_cols &&
-                    (stage_ns.empty() || stage_ns.size() >= stages_.size());
-  if (!fork) {
-    run_serial(0, stages_.size(), frame, stage_ns);
-    return;
-  }
+  const bool fork = forks() && b.image_rows == options_.image_rows && b.image_cols == options_.image_cols;
+  if (!fork) return whole(run_serial(0, stages_.size(), frame, start), ChainSample{});
   const auto road = static_cast<std::size_t>(road_), reachable = static_cast<std::size_t>(reachable_);
-  run_serial(0, road, frame, stage_ns);
-  const int64_t t0 = monotonic_ns();
+  const Mark forked = run_serial(0, road, frame, start);
   lane_frame_ = &frame;
   lane_->post(LaneTask{&LaneRunner::run_on_lane, this});
   stages_[road]->process(frame);
-  const int64_t t1 = monotonic_ns();
+  samples_[road] = between(forked, mark(measure_));
   lane_->wait();
-  if (!stage_ns.empty()) {
-    stage_ns[road] = t1 - t0;
-    stage_ns[reachable] = lane_ns_;
-  }
-  run_serial(reachable + 1, stages_.size(), frame, stage_ns);
+  samples_[reachable] = lane_sample_;
+  // The wait for the lane belongs to no stage; it starts the next stage's interval only in wall time, so the
+  // stages after the join are measured from a fresh mark.
+  const Mark end = run_serial(reachable + 1, stages_.size(), frame, mark(measure_));
+  return whole(end, ChainSample{lane_sample_.involuntary_switches, lane_delay_});
+}
+
+void LaneRunner::run(Frame& frame, std::span<int64_t> stage_ns) noexcept {
+  measure_ = stage_ns.size() >= stages_.size() && !stages_.empty() ? Measure::kWall : Measure::kNone;
+  (void)run_all(frame);
+  if (measure_ == Measure::kNone) return;
+  for (std::size_t k = 0; k < stages_.size(); ++k) stage_ns[k] = samples_[k].wall_ns;
+}
+
+ChainSample LaneRunner::run_measured(Frame& frame, std::span<StageSample> samples) noexcept {
+  measure_ = samples.size() >= stages_.size() && !stages_.empty() ? Measure::kUsage : Measure::kNone;
+  const ChainSample whole = run_all(frame);
+  if (measure_ == Measure::kNone) return whole;
+  for (std::size_t k = 0; k < stages_.size(); ++k) samples[k] = samples_[k];
+  return whole;
 }
 
 }  // namespace drivable::pipeline::runtime

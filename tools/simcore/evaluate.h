@@ -113,21 +113,26 @@ struct Chain {
   std::vector<pipeline::Frame> frames;
   std::unique_ptr<pipeline::runtime::Lane> lane;  // lanes >= 2
   pipeline::runtime::LaneRunner runner;
+  std::vector<pipeline::runtime::StageSample> samples;  // the last frame's per-stage wall and CPU times
 
   Chain(const config::Config& cfg, const drivers::SensorModel& model, const drivers::Calibration& cal, int lanes = 2)
       : geometry(drivers::make_geometry(cal, model.columns_at(cfg.sensors[0].rpm), 1)),
         stages(pipeline::make_perception_stages(cfg, geometry)),
         frames(4),
         lane(lanes >= 2 ? std::make_unique<pipeline::runtime::Lane>() : nullptr),
-        runner(stages, lane.get(), {geometry.rows, geometry.cols}) {
+        runner(stages, lane.get(), {geometry.rows, geometry.cols}),
+        samples(stages.size()) {
     for (auto& f : frames) f.allocate(cfg, geometry.rows, geometry.cols, 1);
   }
 
-  // Runs the stages on `f`; returns milliseconds.
-  double run(pipeline::Frame& f) {
+  // Runs the stages on `f` and adds its wall time and the stages' summed thread CPU time (both lanes) to `rep`.
+  void run(pipeline::Frame& f, EvalReport& rep) {
     const auto t0 = std::chrono::steady_clock::now();
-    runner.run(f, {});
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    (void)runner.run_measured(f, samples);
+    rep.ms_per_frame.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    int64_t cpu_ns = 0;
+    for (const auto& s : samples) cpu_ns += s.cpu_ns;
+    rep.cpu_ms_per_frame.push_back(static_cast<double>(cpu_ns) / 1e6);
   }
 };
 
@@ -210,7 +215,7 @@ inline EvalReport eval_sim(const EvalOptions& o) {
         } else {
           f.motion.count = 0;
         }
-        rep.ms_per_frame.push_back(chain.run(f));
+        chain.run(f, rep);
         if (k < 0 || !f.scan.complete) return;  // lead-in / lead-out: run for the fusion, not scored
         ++rep.frames;
         if (!read_points(scan_file(o.sim_dir, "points", k), truth, err)) fail(err);
@@ -326,7 +331,7 @@ inline EvalReport eval_kitti(const EvalOptions& o) {
     f.scan.complete = true;
     f.scan.frame = in_vehicle_frame ? drivers::ScanFrame::kVehicle : drivers::ScanFrame::kSensor;
     f.pose = i < poses.size() ? ego_from(poses[i], f.scan.start_time_ns) : pipeline::EgoPose{};
-    rep.ms_per_frame.push_back(chain.run(f));
+    chain.run(f, rep);
     ++rep.frames;
     rep.points_matched += ps.projected;
     if (o.kitti_labels.empty()) continue;

@@ -117,7 +117,10 @@ struct EvalReport {
   Counts ground;
   bool grid_scored = false;
   GridCounts grid;
-  std::vector<double> ms_per_frame;  // pipeline time per frame, milliseconds
+  std::vector<double> ms_per_frame;  // pipeline time per frame, milliseconds, wall clock
+  // Thread CPU time of the stages per frame, milliseconds, summed over both lanes: what the frame cost, without the
+  // time the threads were preempted by other work on the machine.
+  std::vector<double> cpu_ms_per_frame;
   uint64_t points_matched = 0;     // decoded or projected points with a truth label
   uint64_t points_unmatched = 0;   // decoded points without a matching truth point
   uint64_t points_ignored = 0;     // truth says ignore (unlabelled, vegetation by default)
@@ -163,10 +166,11 @@ inline std::string to_json(const EvalReport& r) {
   for (std::size_t i = 0; i < r.notes.size(); ++i) notes += (i ? ", \"" : "\"") + escape(r.notes[i]) + "\"";
   notes += "]";
   return fmt::format(R"({{"input": "{}", "sensor": "{}", "frames": {}, "ground": {}, "grid": {}, )"
-                     R"("ms_per_frame": {{"p50": {}, "p99": {}}}, "points": {{"matched": {}, "unmatched": {}, )"
-                     R"("ignored": {}}}, "notes": {}}})",
+                     R"("ms_per_frame": {{"p50": {}, "p99": {}}}, "cpu_ms_per_frame": {{"p50": {}, "p99": {}}}, )"
+                     R"("points": {{"matched": {}, "unmatched": {}, "ignored": {}}}, "notes": {}}})",
                      escape(r.input), escape(r.sensor), r.frames, ground, grid, num(percentile(r.ms_per_frame, 50)),
-                     num(percentile(r.ms_per_frame, 99)), r.points_matched, r.points_unmatched, r.points_ignored,
+                     num(percentile(r.ms_per_frame, 99)), num(percentile(r.cpu_ms_per_frame, 50)),
+                     num(percentile(r.cpu_ms_per_frame, 99)), r.points_matched, r.points_unmatched, r.points_ignored,
                      notes) +
          "\n";
 }
@@ -189,7 +193,9 @@ inline std::string to_text(const EvalReport& r) {
   row("obstacle", r.grid.obstacle);
   row("ground-not-drivable", r.grid.not_drivable);
   const auto p50 = percentile(r.ms_per_frame, 50), p99 = percentile(r.ms_per_frame, 99);
-  s += p50 ? fmt::format("time    {:.2f} ms per frame p50, {:.2f} ms p99\n", *p50, *p99) : "time    n/a\n";
+  const auto cpu50 = percentile(r.cpu_ms_per_frame, 50), cpu99 = percentile(r.cpu_ms_per_frame, 99);
+  s += p50 ? fmt::format("time    {:.2f} ms per frame p50, {:.2f} ms p99", *p50, *p99) : "time    n/a";
+  s += cpu50 ? fmt::format(" (wall); CPU {:.2f} ms p50, {:.2f} ms p99\n", *cpu50, *cpu99) : "\n";
   for (const auto& n : r.notes) s += "note    " + n + "\n";
   return s;
 }

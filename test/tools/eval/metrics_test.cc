@@ -98,6 +98,22 @@ TEST(Report, JsonHasTheIssueFieldsAndNulls) {
   EXPECT_NE(full.find(R"("p99": 4.000000)"), std::string::npos);
 }
 
+TEST(Report, CpuTimePerFrameSitsBesideTheWallTime) {
+  EvalReport r;
+  EXPECT_NE(to_json(r).find(R"("cpu_ms_per_frame": {"p50": null, "p99": null})"), std::string::npos);
+  EXPECT_NE(to_text(r).find("time    n/a\n"), std::string::npos);
+  // Nearest rank over 4 frames: p50 = the 2nd smallest, p99 = the largest.
+  r.ms_per_frame = {9.0, 30.0, 10.0, 11.0};
+  r.cpu_ms_per_frame = {6.0, 7.5, 6.5, 7.0};
+  const std::string j = to_json(r);
+  EXPECT_NE(j.find(R"("ms_per_frame": {"p50": 10.000000, "p99": 30.000000})"), std::string::npos) << j;
+  EXPECT_NE(j.find(R"("cpu_ms_per_frame": {"p50": 6.500000, "p99": 7.500000})"), std::string::npos) << j;
+  const std::string t = to_text(r);
+  EXPECT_NE(t.find("time    10.00 ms per frame p50, 30.00 ms p99 (wall); CPU 6.50 ms p50, 7.50 ms p99\n"),
+            std::string::npos)
+      << t;
+}
+
 TEST(KittiProjection, RowsColumnsAndCollisions) {
   drivers::ImageGeometry geo;
   geo.rows = 3;
