@@ -25,26 +25,40 @@ Eigen::Isometry3d to_matrix(const EgoPose& p) {
   return m;
 }
 
+// Where time_ns falls among samples[0..last] (last >= 0): clamped to the first or last sample (`clamped` set), else
+// between samples k and k + 1 at fraction u. The one search of motion_pose_at and pose_at.
+struct SampleSpan {
+  const EgoPose* clamped = nullptr;
+  std::size_t k = 0;
+  double u = 0.0;
+};
+
+SampleSpan find_span(const std::array<EgoPose, kMotionSamples>& s, std::size_t last, int64_t time_ns) noexcept {
+  if (time_ns <= s[0].time_ns) return SampleSpan{&s[0], 0, 0.0};
+  if (time_ns >= s[last].time_ns) return SampleSpan{&s[last], 0, 0.0};
+  std::size_t k = 0;
+  while (k + 1 < last && s[k + 1].time_ns <= time_ns) ++k;
+  const double span = static_cast<double>(s[k + 1].time_ns - s[k].time_ns);
+  const double u = span > 0.0 ? static_cast<double>(time_ns - s[k].time_ns) / span : 0.0;
+  return SampleSpan{nullptr, k, u};
+}
+
+double lerp(double x, double y, double u) noexcept { return x + (y - x) * u; }
+
 }  // namespace
 
 EgoPose motion_pose_at(const MotionSamples& motion, int64_t time_ns) noexcept {
   if (motion.count <= 0) return EgoPose{};
-  const auto& s = motion.pose;
-  const auto last = static_cast<std::size_t>(motion.count - 1);
-  if (time_ns <= s[0].time_ns) return s[0];
-  if (time_ns >= s[last].time_ns) return s[last];
-  std::size_t k = 0;
-  while (k + 1 < last && s[k + 1].time_ns <= time_ns) ++k;
-  const EgoPose& a = s[k];
-  const EgoPose& b = s[k + 1];
-  const double span = static_cast<double>(b.time_ns - a.time_ns);
-  const double u = span > 0.0 ? static_cast<double>(time_ns - a.time_ns) / span : 0.0;
-  const auto lerp = [u](double x, double y) { return x + (y - x) * u; };
+  const SampleSpan at = find_span(motion.pose, static_cast<std::size_t>(motion.count - 1), time_ns);
+  if (at.clamped != nullptr) return *at.clamped;
+  const EgoPose& a = motion.pose[at.k];
+  const EgoPose& b = motion.pose[at.k + 1];
+  const double u = at.u;
   const auto lerp_angle = [u](double x, double y) { return x + std::remainder(y - x, 2.0 * std::numbers::pi) * u; };
   return EgoPose{time_ns,
-                 lerp(a.x, b.x),
-                 lerp(a.y, b.y),
-                 lerp(a.z, b.z),
+                 lerp(a.x, b.x, u),
+                 lerp(a.y, b.y, u),
+                 lerp(a.z, b.z, u),
                  lerp_angle(a.roll, b.roll),
                  lerp_angle(a.pitch, b.pitch),
                  lerp_angle(a.yaw, b.yaw),
@@ -76,19 +90,14 @@ AngleSteps angle_steps(const MotionSamples& motion) noexcept {
 
 // motion_pose_at (count > 0) with the angle steps taken from `steps`: the same operations on the same values.
 EgoPose pose_at(const MotionSamples& motion, const AngleSteps& steps, int64_t time_ns) noexcept {
-  const auto& s = motion.pose;
   const auto last = static_cast<std::size_t>(std::min(motion.count, kMotionSamples) - 1);
-  if (time_ns <= s[0].time_ns) return s[0];
-  if (time_ns >= s[last].time_ns) return s[last];
-  std::size_t k = 0;
-  while (k + 1 < last && s[k + 1].time_ns <= time_ns) ++k;
-  const EgoPose& a = s[k];
-  const EgoPose& b = s[k + 1];
-  const double span = static_cast<double>(b.time_ns - a.time_ns);
-  const double u = span > 0.0 ? static_cast<double>(time_ns - a.time_ns) / span : 0.0;
-  const auto lerp = [u](double x, double y) { return x + (y - x) * u; };
-  const auto& d = steps.d[k];
-  return EgoPose{time_ns,         lerp(a.x, b.x),   lerp(a.y, b.y),   lerp(a.z, b.z),
+  const SampleSpan at = find_span(motion.pose, last, time_ns);
+  if (at.clamped != nullptr) return *at.clamped;
+  const EgoPose& a = motion.pose[at.k];
+  const EgoPose& b = motion.pose[at.k + 1];
+  const double u = at.u;
+  const auto& d = steps.d[at.k];
+  return EgoPose{time_ns,         lerp(a.x, b.x, u), lerp(a.y, b.y, u), lerp(a.z, b.z, u),
                  a.roll + d[0] * u, a.pitch + d[1] * u, a.yaw + d[2] * u, true};
 }
 

@@ -5,13 +5,13 @@
 #include <array>
 #include <cstdint>
 #include <cstdlib>
-#include <deque>
 #include <memory>
 #include <span>
 #include <vector>
 
 #include "drivers/common/scan_assembler.h"
 #include "drivers/registry/registry.h"
+#include "test/support/scan_frame_pool.h"
 
 namespace {
 
@@ -21,27 +21,15 @@ constexpr std::array<const char*, 8> kModels = {"vlp16", "vlp16-hires", "vlp32c"
                                                 "hdl64e-s2", "hdl64e-s3", "vls128", "vlp16"};
 
 // Frames are recycled at once: the target checks each published scan's invariants and gives it back.
-class RecyclingSink final : public ScanSink {
+class RecyclingSink final : public drivable::test::PooledScanSink {
  public:
-  RecyclingSink(const ImageGeometry& g, int frames) : geometry_(g) {
-    for (int i = 0; i < frames; ++i) {
-      frames_.emplace_back();
-      frames_.back().image.allocate(g.rows, g.cols, g.layers);
-      free_.push_back(&frames_.back());
-    }
-  }
-  Scan* acquire() noexcept override {
-    if (free_.empty()) return nullptr;
-    Scan* s = free_.back();
-    free_.pop_back();
-    return s;
-  }
+  RecyclingSink(const ImageGeometry& g, int frames) : PooledScanSink(g, frames), geometry_(g) {}
   void publish(Scan& s) noexcept override {
     if (s.image.rows != geometry_.rows || s.image.cols != geometry_.cols) std::abort();
     if (s.points > 0 && s.end_time_ns < s.start_time_ns) std::abort();
     // The full pixel check only for the 16/32-laser images, to keep the fuzzer fast.
     if (s.image.range_m.size() <= 80'000) check_pixels(s);
-    free_.push_back(&s);
+    release(s);
   }
 
  private:
@@ -57,8 +45,6 @@ class RecyclingSink final : public ScanSink {
   }
 
   ImageGeometry geometry_;
-  std::deque<Scan> frames_;
-  std::vector<Scan*> free_;
 };
 
 struct Target {

@@ -19,6 +19,7 @@
 
 #include "drivers/common/scan.h"
 #include "drivers/common/scan_assembler.h"
+#include "tools/simcore/file_reading.h"
 
 namespace drivable::sim {
 
@@ -30,14 +31,9 @@ static_assert(sizeof(KittiPoint) == 16);
 namespace kitti_detail {
 template <typename T>
 bool read_array(const std::string& path, std::vector<T>& out, std::string& error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    error = path + ": cannot open";
-    return false;
-  }
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  in.seekg(0, std::ios::beg);
+  std::ifstream in;
+  std::streamoff size = 0;
+  if (!open_binary(path, in, size, error)) return false;
   if (size < 0 || size % static_cast<std::streamoff>(sizeof(T)) != 0) {
     error = path + ": size is not a multiple of " + std::to_string(sizeof(T)) + " bytes";
     return false;
@@ -60,29 +56,18 @@ inline bool read_kitti_label(const std::string& path, std::vector<uint32_t>& out
 
 // One 3x4 matrix per line (12 numbers, row-major). Returns the poses as isometries.
 inline bool read_kitti_poses(const std::string& path, std::vector<Eigen::Isometry3d>& out, std::string& error) {
-  std::ifstream in(path);
-  if (!in) {
-    error = path + ": cannot open";
-    return false;
-  }
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+  return read_text_lines(path, error, [&out](const std::string& line) -> std::string {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) return {};
     std::istringstream s(line);
     Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
     for (int i = 0; i < 12; ++i) {
-      if (!(s >> m(i / 4, i % 4))) {
-        error = path + ":" + std::to_string(n) + ": expected 12 numbers (a 3x4 matrix, row-major)";
-        return false;
-      }
+      if (!(s >> m(i / 4, i % 4))) return "expected 12 numbers (a 3x4 matrix, row-major)";
     }
     Eigen::Isometry3d iso;
     iso.matrix() = m;
     out.push_back(iso);
-  }
-  return true;
+    return {};
+  });
 }
 
 namespace kitti_detail {

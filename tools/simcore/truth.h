@@ -19,6 +19,7 @@
 
 #include "config/config.h"
 #include "pipeline/stages/stage.h"
+#include "tools/simcore/file_reading.h"
 #include "tools/simcore/sensor_sim.h"
 #include "tools/simcore/world.h"
 
@@ -53,14 +54,9 @@ inline uint32_t get_u32(const std::vector<char>& b, std::size_t at) {
   return v;
 }
 inline bool read_all(const std::string& path, std::vector<char>& out, std::string& error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    error = path + ": cannot open";
-    return false;
-  }
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  in.seekg(0, std::ios::beg);
+  std::ifstream in;
+  std::streamoff size = 0;
+  if (!open_binary(path, in, size, error)) return false;
   out.resize(size > 0 ? static_cast<std::size_t>(size) : 0);
   if (size > 0 && !in.read(out.data(), size)) {
     error = path + ": read failed";
@@ -158,27 +154,18 @@ inline std::string pose_csv_line(const PoseRow& r) {
 }
 
 inline bool read_poses_csv(const std::string& path, std::vector<PoseRow>& rows, std::string& error) {
-  std::ifstream in(path);
-  if (!in) {
-    error = path + ": cannot open";
-    return false;
-  }
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.empty() || line.rfind("time_ns", 0) == 0) continue;
+  return read_text_lines(path, error, [&rows](const std::string& line) -> std::string {
+    if (line.empty() || line.rfind("time_ns", 0) == 0) return {};
     PoseRow r;
     long long t = 0;
     if (std::sscanf(line.c_str(), "%lld,%lf,%lf,%lf,%lf,%lf,%lf", &t, &r.pose.x, &r.pose.y, &r.pose.z, &r.pose.roll,
                     &r.pose.pitch, &r.pose.yaw) != 7) {
-      error = path + ":" + std::to_string(n) + ": expected time_ns,x,y,z,roll,pitch,yaw";
-      return false;
+      return "expected time_ns,x,y,z,roll,pitch,yaw";
     }
     r.time_ns = t;
     rows.push_back(r);
-  }
-  return true;
+    return {};
+  });
 }
 
 // A return of the scan as the truth grid uses it: world frame, with the sensor position of its firing group.

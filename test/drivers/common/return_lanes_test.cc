@@ -7,38 +7,22 @@
 
 #include <cmath>
 #include <cstring>
-#include <deque>
 #include <vector>
 
 #include "drivers/common/scan_assembler.h"
+#include "test/support/scan_frame_pool.h"
 
 namespace drivable::drivers {
 namespace {
 
-class KeepingSink final : public ScanSink {
+class KeepingSink final : public test::PooledScanSink {
  public:
-  KeepingSink(const ImageGeometry& g, int frames) {
-    for (int i = 0; i < frames; ++i) {
-      frames_.emplace_back();
-      frames_.back().image.allocate(g.rows, g.cols, g.layers);
-      free_.push_back(&frames_.back());
-    }
-  }
-  Scan* acquire() noexcept override {
-    if (free_.empty()) return nullptr;
-    Scan* s = free_.front();
-    free_.pop_front();
-    return s;
-  }
+  using PooledScanSink::PooledScanSink;
   void publish(Scan& scan) noexcept override {
     published.push_back(scan);  // a copy: the frame goes back to the pool
-    free_.push_back(&scan);
+    release(scan);
   }
   std::vector<Scan> published;
-
- private:
-  std::deque<Scan> frames_;
-  std::deque<Scan*> free_;
 };
 
 template <class T>

@@ -26,20 +26,9 @@ std::vector<EncodedPacket> packets_of(std::string_view id, bool dual = false, co
   return s.encode(*encoder, dual, true);
 }
 
-class LeishenMalformed : public ::testing::Test {
+class LeishenMalformed : public test_support::FamilyMalformed<LeishenCore> {
  protected:
-  LeishenMalformed() : model_(model_named("c32-v4")), core_(model_, model_.nominal, {}) {
-    packets_ = packets_of("c32-v4");
-    good_ = packets_[1].payload;
-  }
-  void expect(const std::vector<uint8_t>& payload, PacketError want) {
-    test_support::expect_decode(core_, rec_, payload, 1'000'000'000, want);
-  }
-  const SensorModel& model_;
-  LeishenCore core_;
-  Recorder rec_;
-  std::vector<EncodedPacket> packets_;
-  std::vector<uint8_t> good_;
+  LeishenMalformed() : FamilyMalformed(model_named("c32-v4"), packets_of("c32-v4"), 1'000'000'000) {}
 };
 
 TEST_F(LeishenMalformed, Truncated) {
@@ -98,28 +87,20 @@ TEST_F(LeishenMalformed, DuplicateAndOutOfOrder) {
 }
 
 TEST_F(LeishenMalformed, RandomGarbageNeverCrashes) {
-  uint32_t state = 777;
-  auto next = [&] {
-    state = state * 1664525u + 1013904223u;
-    return static_cast<uint8_t>(state >> 24);
-  };
+  test_support::PacketGarbler garbler(777);
   for (const SensorModel* m : leishen_models()) {
     LeishenCore core(*m, m->nominal, {});
     const auto base = packets_of(m->id);
     for (int i = 0; i < 200; ++i) {
       auto p = base[1 + i % 3].payload;
-      for (int j = 0; j < 1 + i % 40; ++j) p[next() * p.size() / 256] = next();
+      garbler.garble(p, 1 + i % 40);
       Recorder r;
       (void)core.decode(p, 0, r);
       (void)core.decode_difop(p, 0);
       auto d = base[0].payload;
-      d[next() * d.size() / 256] = next();
+      garbler.garble(d, 1);
       (void)core.decode_difop(d, 0);
-      for (const Return& ret : r.returns) {
-        ASSERT_LT(ret.laser, m->lasers);
-        ASSERT_GE(ret.azimuth_deg, 0.0f);
-        ASSERT_LT(ret.azimuth_deg, 360.0f);
-      }
+      ASSERT_NO_FATAL_FAILURE(test_support::expect_plausible_returns(r, *m));
     }
   }
 }

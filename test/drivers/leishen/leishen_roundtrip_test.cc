@@ -15,7 +15,6 @@
 namespace drivable::drivers {
 namespace {
 
-using test_support::FramePool;
 using test_support::ModelCase;
 using test_support::Recorder;
 using test_support::Scene;
@@ -49,11 +48,7 @@ TEST_P(LeishenRoundTrip, ReturnsComeBackExactlyWithinResolution) {
   EXPECT_EQ(core.return_mode(), dual ? ReturnMode::kDual : ReturnMode::kStrongest);
   EXPECT_EQ(core.calibration().nominal, !layout.difop_angles);  // V3.0 takes its angles from the DIFOP
 
-  std::size_t expected = 0;
-  for (int g = 0; g < scene.groups; ++g) {
-    for (int l = 0; l < m.lasers; ++l) expected += scene.range_of(g, l) > 0.0f ? (dual ? 2 : 1) : 0;
-  }
-  ASSERT_EQ(rec.returns.size(), expected);
+  ASSERT_EQ(rec.returns.size(), scene.returns_held(dual));
 
   const double deg_per_us = scene.step_deg / scene.period_us;
   const double theta0 = layout.lens_theta0_deg * std::numbers::pi / 180.0;
@@ -61,15 +56,14 @@ TEST_P(LeishenRoundTrip, ReturnsComeBackExactlyWithinResolution) {
     ASSERT_LT(r.laser, m.lasers);
     const LaserCalibration& cal = m.nominal.laser[r.laser];
     const double firing_us = cal.firing_offset_us;
-    const double t_us = static_cast<double>(r.time_ns - scene.t0_ns) * 1e-3 - firing_us;
-    const int g = static_cast<int>(std::lround(t_us / scene.period_us));
+    const int g = scene.group_at(r.time_ns, firing_us);
     ASSERT_GE(g, 0);
     ASSERT_LT(g, scene.groups);
     // V3.0 carries microseconds, V4.0 nanoseconds.
     EXPECT_NEAR(static_cast<double>(r.time_ns - scene.time_of(g)) * 1e-3, firing_us, layout.v4 ? 0.01 : 1.0);
-    const float want = r.layer == 0 ? scene.range_of(g, r.laser) : scene.second_range_of(g, r.laser);
+    const float want = scene.range_in_layer(g, r.laser, r.layer);
     EXPECT_NEAR(r.range_m, want, m.distance_unit_m / 2 + 1e-4) << "group " << g << " laser " << r.laser;
-    EXPECT_EQ(r.intensity, r.layer == 0 ? scene.intensity_of(g, r.laser) : scene.second_intensity_of(g, r.laser));
+    EXPECT_EQ(r.intensity, scene.intensity_in_layer(g, r.laser, r.layer));
     const double az = scene.azimuth_of(g) + deg_per_us * firing_us + cal.azimuth_offset_deg;
     EXPECT_NEAR(wrap_diff_deg(r.azimuth_deg, az), 0.0, 0.03) << "group " << g << " laser " << r.laser;
     // Spec §4.5 (LS2 X-forward): x = d cos(w) cos(t) + R cos(t0 - t), y = -d cos(w) sin(t) + R sin(t0 - t).
@@ -93,39 +87,15 @@ TEST_P(LeishenRoundTrip, AssemblesOneRotationPerWrapWithRowsByElevation) {
   DecoderOptions options;
   options.dual_layers = dual;
   auto decoder = make_leishen_decoder(m, m.nominal, options);
-  const ImageGeometry geometry = make_geometry(decoder->calibration(), m.columns_at(600.0), dual ? 2 : 1);
-  FramePool pool(geometry, 3);
-  AssemblerOptions ao;
-  ao.groups_per_packet = m.groups_per_packet;
-  ScanAssembler assembler(geometry, ao, pool);
-  int64_t host = 0;
-  ASSERT_NO_FATAL_FAILURE(test_support::decode_all(*decoder, assembler, m, packets, 600'000, host));
-  ASSERT_EQ(pool.published.size(), 3u);
-  EXPECT_FALSE(pool.published[0].complete);
-  EXPECT_TRUE(pool.published[1].complete);
-  EXPECT_FALSE(pool.published[2].complete);
-  const auto& ac = assembler.counters();
-  EXPECT_LT(static_cast<double>(ac.pixel_collisions), 0.005 * static_cast<double>(decoder->counters().points));
-  const Scan& full = pool.published[1];
-  const double per_rotation = static_cast<double>(decoder->counters().points) * 100.0 / 130.0;
-  EXPECT_NEAR(static_cast<double>(full.points), per_rotation, 0.02 * per_rotation);
-  const RangeImage& im = full.image;
+  test_support::Assembled out;
+  ASSERT_NO_FATAL_FAILURE(test_support::assemble_all(*decoder, m, packets, dual, 600'000, 0, out));
+  ASSERT_NO_FATAL_FAILURE(test_support::expect_partial_full_partial(out, decoder->counters().points));
+  const RangeImage& im = out.published[1].image;
   for (int row = 1; row < im.rows; ++row) {
     EXPECT_LT(im.row_elevation_deg[static_cast<std::size_t>(row - 1)],
               im.row_elevation_deg[static_cast<std::size_t>(row)]);
   }
-  int checked = 0;
-  for (int row = 0; row < im.rows; ++row) {
-    for (int col = 0; col < im.cols; col += 7) {
-      const int i = im.index(0, row, col);
-      if (!im.has_return(i)) continue;
-      const auto u = static_cast<std::size_t>(i);
-      const double elevation = std::asin(im.z[u] / im.range_m[u]) * 180.0 / std::numbers::pi;
-      EXPECT_NEAR(elevation, im.row_elevation_deg[static_cast<std::size_t>(row)], 0.05);
-      ++checked;
-    }
-  }
-  EXPECT_GT(checked, 100);
+  EXPECT_GT(test_support::check_row_elevations(im, 0.0f), 100);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllModels, LeishenRoundTrip,

@@ -1,13 +1,10 @@
 // Test helpers shared by the RoboSense and Leishen driver tests (header-only: every *_test.cc is its own
 // executable). A recording sink for the family loops, a frame pool for the real ScanAssembler, a synthetic
-// scene with known returns, and a minimal libpcap reader for the real captures.
+// scene with known returns, and the UDP datagrams of the real captures.
 #pragma once
-
-#include <pcap/pcap.h>
 
 #include <cmath>
 #include <cstdint>
-#include <deque>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -15,6 +12,9 @@
 #include "drivers/common/encoder.h"
 #include "drivers/common/scan_assembler.h"
 #include "drivers/common/sensor_model.h"
+#include "test/drivers/common/pcap_udp.h"
+#include "test/support/group_returns.h"
+#include "test/support/scan_frame_pool.h"
 
 namespace drivable::drivers::test_support {
 
@@ -38,30 +38,15 @@ struct Recorder {
 };
 
 // Frames for the real assembler; every published scan is kept (copied) for inspection.
-class FramePool final : public ScanSink {
+class FramePool final : public test::PooledScanSink {
  public:
-  FramePool(const ImageGeometry& g, int frames) : frames_(static_cast<std::size_t>(frames)) {
-    for (Scan& s : frames_) {
-      s.image.allocate(g.rows, g.cols, g.layers);
-      free_.push_back(&s);
-    }
-  }
-  Scan* acquire() noexcept override {
-    if (free_.empty()) return nullptr;
-    Scan* s = free_.front();
-    free_.pop_front();
-    return s;
-  }
+  using PooledScanSink::PooledScanSink;
   void publish(Scan& scan) noexcept override {
     published.push_back(scan);
     scan.image.clear();
-    free_.push_back(&scan);
+    release(scan);
   }
   std::vector<Scan> published;
-
- private:
-  std::deque<Scan> frames_;
-  std::deque<Scan*> free_;
 };
 
 // A scene whose returns are known exactly: group g at azimuth g * step, laser l at range_of(g, l).
@@ -89,6 +74,25 @@ struct Scene {
   [[nodiscard]] uint8_t second_intensity_of(int g, int laser) const {
     return static_cast<uint8_t>((g * 3 + laser + 100) % 256);
   }
+  // The return of layer 0 (range_of, intensity_of) or layer 1 (second_*), as a dual decoder lays them out.
+  [[nodiscard]] float range_in_layer(int g, int laser, int layer) const {
+    return layer == 0 ? range_of(g, laser) : second_range_of(g, laser);
+  }
+  [[nodiscard]] uint8_t intensity_in_layer(int g, int laser, int layer) const {
+    return layer == 0 ? intensity_of(g, laser) : second_intensity_of(g, laser);
+  }
+  // Every return the scene holds, once per layer (two layers when dual).
+  [[nodiscard]] std::size_t returns_held(bool dual) const {
+    std::size_t n = 0;
+    for (int g = 0; g < groups; ++g) {
+      for (int l = 0; l < lasers; ++l) n += range_of(g, l) > 0.0f ? (dual ? 2 : 1) : 0;
+    }
+    return n;
+  }
+  // The group a return of a laser firing `firing_us` after its group start came from, by its time.
+  [[nodiscard]] int group_at(int64_t time_ns, double firing_us) const {
+    return static_cast<int>(std::lround((static_cast<double>(time_ns - t0_ns) * 1e-3 - firing_us) / period_us));
+  }
 
   // Runs the scene through `encoder`; aux packets first when `with_aux`.
   std::vector<EncodedPacket> encode(PacketEncoder& encoder, bool dual, bool with_aux) const {
@@ -104,59 +108,20 @@ struct Scene {
         second[i] = second_range_of(g, l);
         second_i[i] = second_intensity_of(g, l);
       }
-      GroupReturns gr;
-      gr.azimuth_deg = static_cast<float>(azimuth_of(g));
-      gr.time_ns = time_of(g);
-      gr.range_m = range;
-      gr.intensity = intensity;
-      if (dual) {
-        gr.second_range_m = second;
-        gr.second_intensity = second_i;
-      }
-      encoder.add_group(gr, out);
+      encoder.add_group(
+          test::group_returns(static_cast<float>(azimuth_of(g)), time_of(g), {range, intensity}, {second, second_i}, dual),
+          out);
     }
     encoder.finish(out);
     return out;
   }
 };
 
-// UDP payloads of a classic pcap (Ethernet, optional 802.1Q, IPv4) with their destination port and time.
-struct CapturedDatagram {
-  std::vector<uint8_t> payload;
-  uint16_t dst_port = 0;
-  int64_t time_ns = 0;
-};
+// UDP payloads of a capture with their destination port and time (testing::read_udp of pcap_udp.h).
+using CapturedDatagram = testing::UdpRecord;
 
 inline std::vector<CapturedDatagram> read_udp_capture(const std::filesystem::path& file) {
-  std::vector<CapturedDatagram> out;
-  char error[PCAP_ERRBUF_SIZE] = {};
-  pcap_t* pcap = pcap_open_offline(file.c_str(), error);
-  if (pcap == nullptr) return out;
-  pcap_pkthdr* header = nullptr;
-  const u_char* data = nullptr;
-  while (pcap_next_ex(pcap, &header, &data) == 1) {
-    std::size_t off = 12;
-    if (header->caplen < 14) continue;
-    uint16_t ethertype = static_cast<uint16_t>((data[off] << 8) | data[off + 1]);
-    off += 2;
-    if (ethertype == 0x8100 && header->caplen >= off + 4) {
-      ethertype = static_cast<uint16_t>((data[off + 2] << 8) | data[off + 3]);
-      off += 4;
-    }
-    if (ethertype != 0x0800 || header->caplen < off + 20 || data[off + 9] != 17) continue;
-    const std::size_t ihl = static_cast<std::size_t>(data[off] & 0x0F) * 4;
-    const std::size_t udp = off + ihl;
-    if (header->caplen < udp + 8) continue;
-    const std::size_t length = static_cast<std::size_t>((data[udp + 4] << 8) | data[udp + 5]);
-    if (length < 8 || header->caplen < udp + length) continue;
-    CapturedDatagram d;
-    d.dst_port = static_cast<uint16_t>((data[udp + 2] << 8) | data[udp + 3]);
-    d.payload.assign(data + udp + 8, data + udp + length);
-    d.time_ns = int64_t{header->ts.tv_sec} * 1'000'000'000 + int64_t{header->ts.tv_usec} * 1000;
-    out.push_back(std::move(d));
-  }
-  pcap_close(pcap);
-  return out;
+  return testing::read_udp(file.string());
 }
 
 }  // namespace drivable::drivers::test_support

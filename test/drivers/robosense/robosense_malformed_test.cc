@@ -29,21 +29,10 @@ std::vector<EncodedPacket> packets_of(std::string_view id, bool dual = false) {
   return s.encode(*encoder, dual, true);
 }
 
-class RoboSenseMalformed : public ::testing::Test {
+// packets_[0] is the DIFOP; expect() decodes at 1 us.
+class RoboSenseMalformed : public test_support::FamilyMalformed<RoboSenseCore> {
  protected:
-  RoboSenseMalformed() : model_(model_named("rs-helios")), core_(model_, model_.nominal, {}) {
-    packets_ = packets_of("rs-helios");
-    good_ = packets_[1].payload;  // [0] is the DIFOP
-  }
-  // Decodes `payload` expecting `want`; a rejected packet must leave the sink untouched.
-  void expect(const std::vector<uint8_t>& payload, PacketError want) {
-    test_support::expect_decode(core_, rec_, payload, 1'000, want);
-  }
-  const SensorModel& model_;
-  RoboSenseCore core_;
-  Recorder rec_;
-  std::vector<EncodedPacket> packets_;
-  std::vector<uint8_t> good_;
+  RoboSenseMalformed() : FamilyMalformed(model_named("rs-helios"), packets_of("rs-helios"), 1'000) {}
 };
 
 TEST_F(RoboSenseMalformed, TruncatedAtEveryInterestingLength) {
@@ -141,24 +130,16 @@ TEST_F(RoboSenseMalformed, SensorTimeJumpsAndStallsAreCounted) {
 }
 
 TEST_F(RoboSenseMalformed, RandomGarbageNeverCrashes) {
-  uint32_t state = 12345;
-  auto next = [&] {
-    state = state * 1664525u + 1013904223u;
-    return static_cast<uint8_t>(state >> 24);
-  };
+  test_support::PacketGarbler garbler(12345);
   for (const SensorModel* m : robosense_models()) {
     RoboSenseCore core(*m, m->nominal, {});
     for (int i = 0; i < 200; ++i) {
       auto p = packets_of(m->id)[1].payload;
-      for (int j = 0; j < 1 + i % 40; ++j) p[next() * p.size() / 256] = next();
+      garbler.garble(p, 1 + i % 40);
       Recorder r;
       (void)core.decode(p, 0, r);
       (void)core.decode_difop(p);
-      for (const Return& ret : r.returns) {
-        ASSERT_LT(ret.laser, m->lasers);
-        ASSERT_GE(ret.azimuth_deg, 0.0f);
-        ASSERT_LT(ret.azimuth_deg, 360.0f);
-      }
+      ASSERT_NO_FATAL_FAILURE(test_support::expect_plausible_returns(r, *m));
     }
   }
 }

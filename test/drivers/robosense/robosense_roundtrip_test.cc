@@ -17,7 +17,6 @@
 namespace drivable::drivers {
 namespace {
 
-using test_support::FramePool;
 using test_support::ModelCase;
 using test_support::Recorder;
 using test_support::Scene;
@@ -51,11 +50,7 @@ TEST_P(RoboSenseRoundTrip, ReturnsComeBackExactlyWithinResolution) {
   }
   EXPECT_EQ(core.return_mode(), dual ? ReturnMode::kDual : ReturnMode::kStrongest);
 
-  // Every return the scene holds, once per layer.
-  std::size_t expected = 0;
-  for (int g = 0; g < scene.groups; ++g) {
-    for (int l = 0; l < m.lasers; ++l) expected += scene.range_of(g, l) > 0.0f ? (dual ? 2 : 1) : 0;
-  }
+  const std::size_t expected = scene.returns_held(dual);
   ASSERT_EQ(rec.returns.size(), expected);
   EXPECT_EQ(core.counters().points, expected);
 
@@ -74,14 +69,13 @@ TEST_P(RoboSenseRoundTrip, ReturnsComeBackExactlyWithinResolution) {
     // Angles as the DIFOP carried them (the sensor's table), checked against the nominal one below.
     const LaserCalibration& cal = core.calibration().laser[r.laser];
     const double firing_us = layout.firing_us[r.laser];
-    const double t_us = static_cast<double>(r.time_ns - scene.t0_ns) * 1e-3 - firing_us;
-    const int g = static_cast<int>(std::lround(t_us / scene.period_us));
+    const int g = scene.group_at(r.time_ns, firing_us);
     ASSERT_GE(g, 0);
     ASSERT_LT(g, scene.groups);
     EXPECT_NEAR(static_cast<double>(r.time_ns - scene.time_of(g)) * 1e-3, firing_us, 1.0);
-    const float want = r.layer == 0 ? scene.range_of(g, r.laser) : scene.second_range_of(g, r.laser);
+    const float want = scene.range_in_layer(g, r.laser, r.layer);
     EXPECT_NEAR(r.range_m, want, unit / 2 + 1e-4) << "group " << g << " laser " << r.laser;
-    EXPECT_EQ(r.intensity, r.layer == 0 ? scene.intensity_of(g, r.laser) : scene.second_intensity_of(g, r.laser));
+    EXPECT_EQ(r.intensity, scene.intensity_in_layer(g, r.laser, r.layer));
     const double raw_az = scene.azimuth_of(g) + deg_per_us * firing_us;
     const double final_az = raw_az + cal.azimuth_offset_deg;
     EXPECT_NEAR(wrap_diff_deg(r.azimuth_deg, final_az), 0.0, 0.03) << "group " << g << " laser " << r.laser;
@@ -107,48 +101,21 @@ TEST_P(RoboSenseRoundTrip, AssemblesOneRotationPerWrapWithRowsByElevation) {
   DecoderOptions options;
   options.dual_layers = dual;
   auto decoder = make_robosense_decoder(m, m.nominal, options);
-  const ImageGeometry geometry = make_geometry(decoder->calibration(), m.columns_at(600.0), dual ? 2 : 1);
-  FramePool pool(geometry, 3);
-  AssemblerOptions ao;
-  ao.groups_per_packet = m.groups_per_packet;
-  ScanAssembler assembler(geometry, ao, pool);
-  int64_t host = scene.t0_ns;
-  ASSERT_NO_FATAL_FAILURE(test_support::decode_all(*decoder, assembler, m, packets, 700'000, host));
-
-  ASSERT_EQ(pool.published.size(), 3u);
-  EXPECT_FALSE(pool.published[0].complete);
-  EXPECT_TRUE(pool.published[1].complete);
-  EXPECT_FALSE(pool.published[2].complete);
+  test_support::Assembled out;
+  ASSERT_NO_FATAL_FAILURE(test_support::assemble_all(*decoder, m, packets, dual, 700'000, scene.t0_ns, out));
+  ASSERT_NO_FATAL_FAILURE(test_support::expect_partial_full_partial(out, decoder->counters().points));
   uint64_t stored = 0;
-  for (const Scan& s : pool.published) stored += s.points;
-  const auto& ac = assembler.counters();
+  for (const Scan& s : out.published) stored += s.points;
+  const auto& ac = out.counters;
   EXPECT_EQ(stored + ac.pixel_collisions + ac.returns_late + ac.returns_invalid, decoder->counters().points);
-  EXPECT_LT(static_cast<double>(ac.pixel_collisions), 0.005 * static_cast<double>(decoder->counters().points));
-
-  // A full rotation holds about one rotation's worth of the scene's returns.
-  const Scan& full = pool.published[1];
-  const double per_rotation = static_cast<double>(decoder->counters().points) * 100.0 / 130.0;
-  EXPECT_NEAR(static_cast<double>(full.points), per_rotation, 0.02 * per_rotation);
 
   // Rows by ascending elevation, and each stored point's elevation is its row's.
-  const RangeImage& im = full.image;
+  const RangeImage& im = out.published[1].image;
   for (int row = 1; row < im.rows; ++row) {
     EXPECT_LE(im.row_elevation_deg[static_cast<std::size_t>(row - 1)],
               im.row_elevation_deg[static_cast<std::size_t>(row)]);
   }
-  const float rz = robosense_layout(m).lens_rz_m;
-  int checked = 0;
-  for (int row = 0; row < im.rows; ++row) {
-    for (int col = 0; col < im.cols; col += 7) {
-      const int i = im.index(0, row, col);
-      if (!im.has_return(i)) continue;
-      const auto u = static_cast<std::size_t>(i);
-      const double elevation = std::asin((im.z[u] - rz) / im.range_m[u]) * 180.0 / std::numbers::pi;
-      EXPECT_NEAR(elevation, im.row_elevation_deg[static_cast<std::size_t>(row)], 0.05);
-      ++checked;
-    }
-  }
-  EXPECT_GT(checked, 100);
+  EXPECT_GT(test_support::check_row_elevations(im, robosense_layout(m).lens_rz_m), 100);
 }
 
 // Dual mode: layer 0 is the strongest return unless prefer_last; without dual_layers the other one is dropped.
@@ -173,9 +140,7 @@ TEST(RoboSenseDual, LayerChoiceFollowsTheOptions) {
       ASSERT_FALSE(rec.returns.empty());
       for (const Return& r : rec.returns) {
         ASSERT_EQ(r.layer, 0);
-        const int g = static_cast<int>(
-            std::lround((static_cast<double>(r.time_ns - scene.t0_ns) * 1e-3 - robosense_layout(m).firing_us[r.laser]) /
-                        scene.period_us));
+        const int g = scene.group_at(r.time_ns, robosense_layout(m).firing_us[r.laser]);
         const float want = prefer_last ? scene.second_range_of(g, r.laser) : scene.range_of(g, r.laser);
         ASSERT_NEAR(r.range_m, want, m.distance_unit_m) << id << " group " << g;
       }

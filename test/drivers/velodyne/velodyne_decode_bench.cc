@@ -4,35 +4,20 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
-#include <deque>
 #include <vector>
 
 #include "drivers/common/scan_assembler.h"
 #include "drivers/registry/registry.h"
+#include "test/support/group_returns.h"
+#include "test/support/scan_frame_pool.h"
 
 namespace drivable::drivers {
 namespace {
 
-class RecyclingSink final : public ScanSink {
+class RecyclingSink final : public test::PooledScanSink {
  public:
-  RecyclingSink(const ImageGeometry& g, int frames) {
-    for (int i = 0; i < frames; ++i) {
-      frames_.emplace_back();
-      frames_.back().image.allocate(g.rows, g.cols, g.layers);
-      free_.push_back(&frames_.back());
-    }
-  }
-  Scan* acquire() noexcept override {
-    if (free_.empty()) return nullptr;
-    Scan* s = free_.back();
-    free_.pop_back();
-    return s;
-  }
-  void publish(Scan& s) noexcept override { free_.push_back(&s); }
-
- private:
-  std::deque<Scan> frames_;
-  std::vector<Scan*> free_;
+  using PooledScanSink::PooledScanSink;
+  void publish(Scan& s) noexcept override { release(s); }
 };
 
 // Two rotations at 600 rpm; 90 % of the lasers return, ranges 2..60 m.
@@ -48,16 +33,9 @@ std::vector<EncodedPacket> rotation_packets(const SensorModel& m, bool dual) {
       r[l] = (g + static_cast<int>(l)) % 10 == 0 ? 0.0f : 2.0f + static_cast<float>((g * 7 + static_cast<int>(l) * 13) % 580) * 0.1f;
       r2[l] = l % 4 == 0 ? r[l] + 1.5f : r[l];
     }
-    GroupReturns gr;
-    gr.azimuth_deg = static_cast<float>(std::fmod(g * step, 360.0));
-    gr.time_ns = 1'000'000'000'000LL + static_cast<int64_t>(g * m.group_period_us * 1000.0);
-    gr.range_m = r;
-    gr.intensity = in;
-    if (dual) {
-      gr.second_range_m = r2;
-      gr.second_intensity = in;
-    }
-    enc->add_group(gr, out);
+    const int64_t time_ns = 1'000'000'000'000LL + static_cast<int64_t>(g * m.group_period_us * 1000.0);
+    enc->add_group(test::group_returns(static_cast<float>(std::fmod(g * step, 360.0)), time_ns, {r, in}, {r2, in}, dual),
+                   out);
   }
   return out;
 }

@@ -11,6 +11,7 @@
 #include "drivers/common/scan_assembler.h"
 #include "drivers/registry/registry.h"
 #include "test/drivers/common/pool_sink.h"
+#include "test/support/group_returns.h"
 #include "test/support/test_paths.h"
 
 namespace drivable::drivers {
@@ -35,16 +36,8 @@ std::vector<uint8_t> corpus_file(int model_index, bool dual, int packets) {
   const auto gns = static_cast<int64_t>(m.group_period_us * 1000.0);
   int g = 0;
   while (static_cast<int>(out.size()) < packets) {
-    GroupReturns gr;
-    gr.azimuth_deg = std::fmod(359.0f + static_cast<float>(g) * 0.2f, 360.0f);  // crosses the wrap
-    gr.time_ns = 1'000'000'000'000LL + g * gns;
-    gr.range_m = r;
-    gr.intensity = in;
-    if (dual) {
-      gr.second_range_m = r2;
-      gr.second_intensity = in;
-    }
-    enc->add_group(gr, out);
+    const float azimuth_deg = std::fmod(359.0f + static_cast<float>(g) * 0.2f, 360.0f);  // crosses the wrap
+    enc->add_group(test::group_returns(azimuth_deg, 1'000'000'000'000LL + g * gns, {r, in}, {r2, in}, dual), out);
     ++g;
   }
   std::vector<uint8_t> bytes = {static_cast<uint8_t>(model_index | (dual ? 8 : 0))};

@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <deque>
 #include <fstream>
 #include <functional>
 #include <numbers>
@@ -17,6 +16,7 @@
 #include "drivers/registry/registry.h"
 #include "drivers/velodyne/velodyne.h"
 #include "test/drivers/common/pcap_udp.h"
+#include "test/support/scan_frame_pool.h"
 #include "test/support/test_paths.h"
 
 namespace drivable::drivers {
@@ -26,27 +26,15 @@ using testing::read_udp;
 using testing::UdpRecord;
 
 // Keeps a summary of every scan and gives the frame back, so long captures need few frames.
-class SummarySink final : public ScanSink {
+class SummarySink final : public test::PooledScanSink {
  public:
   SummarySink(const ImageGeometry& g, int frames, std::function<void(const Scan&)> inspect)
-      : inspect_(std::move(inspect)) {
-    for (int i = 0; i < frames; ++i) {
-      frames_.emplace_back();
-      frames_.back().image.allocate(g.rows, g.cols, g.layers);
-      free_.push_back(&frames_.back());
-    }
-  }
-  Scan* acquire() noexcept override {
-    if (free_.empty()) return nullptr;
-    Scan* s = free_.back();
-    free_.pop_back();
-    return s;
-  }
+      : PooledScanSink(g, frames), inspect_(std::move(inspect)) {}
   void publish(Scan& s) noexcept override {
     scans.push_back(Summary{s.points, s.complete, s.coverage(), s.gaps, s.sequence, s.first_azimuth_deg,
                             s.last_azimuth_deg});
     if (inspect_) inspect_(s);
-    free_.push_back(&s);
+    release(s);
   }
   struct Summary {
     uint32_t points;
@@ -63,8 +51,6 @@ class SummarySink final : public ScanSink {
 
  private:
   std::function<void(const Scan&)> inspect_;
-  std::deque<Scan> frames_;
-  std::vector<Scan*> free_;
 };
 
 struct Decoded {

@@ -14,6 +14,7 @@
 #include "drivers/velodyne/velodyne.h"
 #include "drivers/velodyne/velodyne_models.h"
 #include "test/drivers/common/pool_sink.h"
+#include "test/support/group_returns.h"
 
 namespace drivable::drivers {
 namespace {
@@ -123,16 +124,8 @@ TEST_P(RoundTrip, KnownReturnsComeBackWithinTheDistanceResolution) {
       r2[li] = t.last;
       i2[li] = t.last_intensity;
     }
-    GroupReturns gr;
-    gr.azimuth_deg = static_cast<float>(std::fmod(start_deg + g * group_step, 360.0));
-    gr.time_ns = t0 + g * group_ns;
-    gr.range_m = r1;
-    gr.intensity = i1;
-    if (dual) {
-      gr.second_range_m = r2;
-      gr.second_intensity = i2;
-    }
-    encoder->add_group(gr, packets);
+    const auto azimuth_deg = static_cast<float>(std::fmod(start_deg + g * group_step, 360.0));
+    encoder->add_group(test::group_returns(azimuth_deg, t0 + g * group_ns, {r1, i1}, {r2, i2}, dual), packets);
   }
   encoder->finish(packets);
   ASSERT_EQ(static_cast<int>(packets.size()), groups / per_packet);

@@ -6,7 +6,6 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdlib>
 #include <memory>
 #include <vector>
@@ -15,6 +14,7 @@
 #include "pipeline/stages/perception.h"
 #include "test/pipeline/stages/sim_scan_sequence.h"
 #include "test/pipeline/stages/synthetic_scene.h"
+#include "test/support/iteration_times.h"
 
 namespace drivable::pipeline::runtime {
 namespace {
@@ -30,14 +30,6 @@ void BM_LaneHandOff(benchmark::State& state) {
     lane.post(LaneTask{&empty_task, &x});
     lane.wait();
   }
-}
-
-// p50 / p99 of per-scan times, milliseconds.
-void add_percentiles(benchmark::State& state, std::vector<double>& times) {
-  if (times.empty()) return;
-  std::sort(times.begin(), times.end());
-  state.counters["p50_ms"] = times[times.size() / 2];
-  state.counters["p99_ms"] = times[std::min(times.size() - 1, times.size() * 99 / 100)];
 }
 
 struct SyntheticSetup {
@@ -58,16 +50,14 @@ void BM_SyntheticChain(benchmark::State& state) {
   static SyntheticSetup s;
   std::unique_ptr<Lane> lane = state.range(0) >= 2 ? std::make_unique<Lane>() : nullptr;
   LaneRunner runner(s.stages, lane.get(), {s.geometry.rows, s.geometry.cols});
-  std::vector<double> times;
-  times.reserve(100000);
+  test::IterationTimes times;  // p50 / p99 per scan, ms
   for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    runner.run(s.scene->frame, {});
-    benchmark::ClobberMemory();
-    if (times.size() < times.capacity())
-      times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    times.time([&] {
+      runner.run(s.scene->frame, {});
+      benchmark::ClobberMemory();
+    });
   }
-  add_percentiles(state, times);
+  times.report(state);
   state.SetLabel(runner.forks() ? "two lanes" : "one lane");
 }
 
@@ -92,21 +82,19 @@ void BM_SimChain(benchmark::State& state) {
   static SimSetup s;
   std::unique_ptr<Lane> lane = state.range(0) >= 2 ? std::make_unique<Lane>() : nullptr;
   LaneRunner runner(s.stages, lane.get(), {s.seq.geometry.rows, s.seq.geometry.cols});
-  std::vector<double> times;
-  times.reserve(100000);
+  test::IterationTimes times;
   std::size_t next = 0;
-  for (auto _ : state) {
-    state.PauseTiming();
+  const auto load_next = [&] {
     s.seq.load(s.scored[next], *s.frame);
     next = (next + 1) % s.scored.size();
-    state.ResumeTiming();
-    const auto t0 = std::chrono::steady_clock::now();
-    runner.run(*s.frame, {});
-    benchmark::ClobberMemory();
-    if (times.size() < times.capacity())
-      times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  };
+  for (auto _ : state) {
+    times.time_after(state, load_next, [&] {
+      runner.run(*s.frame, {});
+      benchmark::ClobberMemory();
+    });
   }
-  add_percentiles(state, times);
+  times.report(state);
   state.SetLabel(runner.forks() ? "two lanes" : "one lane");
 }
 

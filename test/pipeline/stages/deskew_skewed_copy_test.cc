@@ -11,28 +11,24 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
-#include <random>
 #include <vector>
 
 #include "pipeline/stages/deskew.h"
+#include "test/support/random_range_image.h"
 
 namespace drivable::pipeline {
 namespace {
 
 drivers::RangeImage random_image(int rows, int cols, int layers, unsigned seed) {
-  drivers::RangeImage im;
-  im.allocate(rows, cols, layers);
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(-40.0f, 40.0f), share(0.0f, 1.0f);
-  for (std::size_t i = 0; i < im.range_m.size(); ++i) {
-    const auto col = static_cast<int>(i % static_cast<std::size_t>(cols));
-    im.x[i] = u(rng), im.y[i] = u(rng), im.z[i] = 0.1f * u(rng);
-    const float s = share(rng);
-    im.range_m[i] = (col % 17 == 3 || s < 0.3f) ? 0.0f : s < 0.35f ? std::numeric_limits<float>::quiet_NaN() : 10.0f;
-    // Pairs of columns fire together (the reuse of the last motion), rows a little apart.
-    im.time_offset_ns[i] = static_cast<uint32_t>(col / 2) * 96'000u + static_cast<uint32_t>(i % 5u) * 1'000u;
-  }
-  return im;
+  return test::random_range_image(
+      rows, cols, layers, seed,
+      [](int col, float s) {
+        return (col % 17 == 3 || s < 0.3f) ? 0.0f : s < 0.35f ? std::numeric_limits<float>::quiet_NaN() : 10.0f;
+      },
+      [](int col, std::size_t i) {
+        // Pairs of columns fire together (the reuse of the last motion), rows a little apart.
+        return static_cast<uint32_t>(col / 2) * 96'000u + static_cast<uint32_t>(i % 5u) * 1'000u;
+      });
 }
 
 Eigen::Isometry3d matrix_of(const EgoPose& p) {

@@ -172,8 +172,14 @@ TEST(MountKernels, EveryKernelVotesTheDefinedPlane) {
     EXPECT_TRUE(same_plane(vote_ground_plane(c.view(), candidates, 16.0f, FrontSimd::kBaseline), want));
     EXPECT_TRUE(same_plane(vote_ground_plane(c.view(), candidates, 16.0f, FrontSimd::kAvx2), want));
     if (n >= 1001) {
+      // Known answers, independent of the search reference_vote shares with mount_estimator.cc: noisy_ground's
+      // ground lies 1.6 m down and rises 2 cm per metre of x, a unit normal of about (-0.02, 0, 1); the fine search
+      // steps 0.5 degrees (0.0087 in a component).
       ASSERT_TRUE(want.valid);
       EXPECT_NEAR(want.d, 1.6f, 0.1f);
+      EXPECT_NEAR(want.nx, -0.02f, 0.009f);
+      EXPECT_NEAR(want.ny, 0.0f, 0.009f);
+      EXPECT_NEAR(want.nz, 1.0f, 0.001f);
     }
   }
 }

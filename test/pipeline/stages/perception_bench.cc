@@ -7,7 +7,6 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdlib>
 #include <memory>
 #include <string_view>
@@ -17,6 +16,7 @@
 #include "pipeline/stages/perception.h"
 #include "test/pipeline/stages/sim_scan_sequence.h"
 #include "test/pipeline/stages/synthetic_scene.h"
+#include "test/support/iteration_times.h"
 
 namespace drivable::pipeline {
 namespace {
@@ -110,21 +110,14 @@ void BM_MountEstimateAndLevel(benchmark::State& state) {
 // The whole chain; also reports the 99th percentile of the per-scan time (milliseconds).
 void BM_WholeChain(benchmark::State& state) {
   Setup& s = vehicle_setup();
-  std::vector<double> times;
-  times.reserve(100000);
+  test::IterationTimes times;
   for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    run_stages(s.stages, s.scene->frame);
-    benchmark::ClobberMemory();
-    if (times.size() < times.capacity()) {
-      times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    }
+    times.time([&] {
+      run_stages(s.stages, s.scene->frame);
+      benchmark::ClobberMemory();
+    });
   }
-  if (!times.empty()) {
-    std::sort(times.begin(), times.end());
-    state.counters["p50_ms"] = times[times.size() / 2];
-    state.counters["p99_ms"] = times[std::min(times.size() - 1, times.size() * 99 / 100)];
-  }
+  times.report(state);
 }
 
 // ---- simulated urban-curbs rotations (HDL-64E S2, vehicle frame, moving vehicle)
@@ -200,26 +193,19 @@ void BM_SimDeskew(benchmark::State& state) {
 // The whole chain over the simulated rotations in turn (each loaded outside the timing); p50 / p99 per rotation, ms.
 void BM_SimWholeChain(benchmark::State& state) {
   SimSetup& s = sim_setup();
-  std::vector<double> times;
-  times.reserve(100000);
+  test::IterationTimes times;
   std::size_t next = 0;
-  for (auto _ : state) {
-    state.PauseTiming();
+  const auto load_next = [&] {
     s.seq.load(s.scored[next], *s.frame);
     next = (next + 1) % s.scored.size();
-    state.ResumeTiming();
-    const auto t0 = std::chrono::steady_clock::now();
-    run_stages(s.stages, *s.frame);
-    benchmark::ClobberMemory();
-    if (times.size() < times.capacity()) {
-      times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    }
+  };
+  for (auto _ : state) {
+    times.time_after(state, load_next, [&] {
+      run_stages(s.stages, *s.frame);
+      benchmark::ClobberMemory();
+    });
   }
-  if (!times.empty()) {
-    std::sort(times.begin(), times.end());
-    state.counters["p50_ms"] = times[times.size() / 2];
-    state.counters["p99_ms"] = times[std::min(times.size() - 1, times.size() * 99 / 100)];
-  }
+  times.report(state);
 }
 
 BENCHMARK(BM_Deskew)->Unit(benchmark::kMillisecond);

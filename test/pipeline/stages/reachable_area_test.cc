@@ -29,6 +29,16 @@ std::string render(const std::vector<uint8_t>& v, int rows, int cols) {
   return s;
 }
 
+// forward_flood_fill into fresh buffers: the reached cells; `filled` (when given) gets the count it returned.
+std::vector<uint8_t> flood(const std::vector<uint8_t>& mask, const std::vector<uint8_t>& closed, const GridShape& g,
+                           int* filled = nullptr) {
+  std::vector<uint8_t> reach(g.cells());
+  std::vector<int32_t> queue(g.cells());
+  const int n = forward_flood_fill(mask, closed, g, queue, reach);
+  if (filled != nullptr) *filled = n;
+  return reach;
+}
+
 TEST(ReachableArea, ForwardFloodFillStopsAtObstaclesAndDoesNotWrapBehindThem) {
   // 7 x 7, vehicle at (1, 3). A wall across row 4 from column 1 to 5. The fill may not step closer to the vehicle,
   // so the cells straight behind the wall (rows 5-6, columns 2-4) stay out even though the sides are open.
@@ -43,10 +53,7 @@ TEST(ReachableArea, ForwardFloodFillStopsAtObstaclesAndDoesNotWrapBehindThem) {
       ".......",
   });
   const std::vector<uint8_t> mask(g.cells(), 1);
-  std::vector<uint8_t> reach(g.cells());
-  std::vector<int32_t> queue(g.cells());
-  forward_flood_fill(mask, closed, g, queue, reach);
-  EXPECT_EQ(render(reach, 7, 7),
+  EXPECT_EQ(render(flood(mask, closed, g), 7, 7),
             "#.....#\n"
             "#.....#\n"
             "#.....#\n"
@@ -66,10 +73,9 @@ TEST(ReachableArea, FloodFillStaysInsideTheMask) {
       "..#..",
   });
   const std::vector<uint8_t> closed(g.cells(), 0);
-  std::vector<uint8_t> reach(g.cells());
-  std::vector<int32_t> queue(g.cells());
-  EXPECT_EQ(forward_flood_fill(mask, closed, g, queue, reach), 9);
-  EXPECT_EQ(reach, mask);
+  int filled = 0;
+  EXPECT_EQ(flood(mask, closed, g, &filled), mask);
+  EXPECT_EQ(filled, 9);
 }
 
 TEST(ReachableArea, ObstaclesCloserThanDthAreJoinedByALine) {

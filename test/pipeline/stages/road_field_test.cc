@@ -7,11 +7,11 @@
 #include <vector>
 
 #include "pipeline/stages/road_labelling.h"
+#include "test/support/diagonal_column.h"
 
 namespace drivable::pipeline {
 namespace {
 
-constexpr uint8_t kG = static_cast<uint8_t>(PointLabel::kGround);
 constexpr uint8_t kO = static_cast<uint8_t>(PointLabel::kObstacle);
 constexpr uint8_t kV = kShortVegetation, kT = kTallVegetation;
 
@@ -63,48 +63,25 @@ TEST_F(FieldComponents, SeedsOnRoadOrOnASmallComponentAdoptNothing) {
 
 // ------------------------------------------------------------------------------------------ the walks of road_area
 
-struct Return {
-  float d, z;  // horizontal distance along the column (metres), height
-  uint8_t road, vegetation, label = kG;
-};
+using Return = test::ColumnReturn;  // label defaults to ground
 
 // One range-map column at 45 degrees on a grid of 0.2 m cells, as in road_vegetation_walk_test.cc.
-class FieldWalk : public ::testing::Test {
+class FieldWalk : public ::testing::Test, public test::WalkGrid {
  protected:
-  GridShape grid{300, 300, 0.2f, 150, 150};
-  PolarLut lut;
-  std::vector<float> scratch = std::vector<float>(72);
-  std::vector<uint8_t> area = std::vector<uint8_t>(grid.cells()), step = std::vector<uint8_t>(grid.cells(), 0),
-                       obstacle = std::vector<uint8_t>(grid.cells(), 0);
+  FieldWalk() : WalkGrid(300) {}
   std::vector<int32_t> seeds = std::vector<int32_t>(4, -1);
-  void SetUp() override { lut.build(grid, 36); }
 
   struct Walked {
     float reach;  // the farthest distance along the column that the road area covers
     int seeds;
   };
   Walked walk(const std::vector<Return>& column, bool record, bool bridge) {
-    std::vector<float> x, y, z, r;
-    std::vector<uint8_t> road, label, vegetation(grid.cells(), 0);
-    for (const Return& p : column) {
-      x.push_back(p.d * std::sqrt(0.5f));
-      y.push_back(p.d * std::sqrt(0.5f));
-      z.push_back(p.z);
-      r.push_back(p.d);
-      road.push_back(p.road);
-      label.push_back(p.label);
-      vegetation[static_cast<std::size_t>(grid.cell_of(x.back(), y.back()))] = p.vegetation;
-    }
-    RoadGradeWalk grade{grid, step, obstacle, kRoadMaxGrade, 2.5f, vegetation};
+    const test::DiagonalColumn c(column, grid);
+    RoadGradeWalk grade{grid, step, obstacle, kRoadMaxGrade, 2.5f, c.vegetation};
     if (record) grade.field_seeds = seeds;
     grade.bridge_to_field = bridge;
-    const int n = road_area(PointsView{x, y, z, r}, road, static_cast<int>(column.size()), 1, lut, 1.0f, scratch,
-                            area, label, &grade);
-    float far = 0.0f;
-    for (float d = 0.1f; d < 29.0f; d += 0.1f) {
-      if (area[static_cast<std::size_t>(grid.cell_of(d * std::sqrt(0.5f), d * std::sqrt(0.5f)))]) far = d;
-    }
-    return {far, n};
+    const int n = road_area(c.view(), c.road, c.rows(), 1, lut, 1.0f, scratch, area, c.label, &grade);
+    return {test::diagonal_reach(area, grid, 29.0f), n};
   }
 };
 

@@ -36,6 +36,29 @@ uint8_t area_at(const std::vector<uint8_t>& area, const GridShape& g, int k, flo
   return area[static_cast<std::size_t>(g.cell_of(x, y))];
 }
 
+// The road_area scenes of 5 rows x 4 columns (rows at 2, 4, 6, 8, 10 m, columns as column_point) over a 120 x 120
+// grid of 0.2 m cells centred on the sensor, 10-degree bins, a 1 m blind circle.
+struct FourColumnArea {
+  GridShape g{120, 120, 0.2f, 60, 60};
+  PolarLut lut;
+  std::vector<float> scratch = std::vector<float>(72);
+  std::vector<uint8_t> area = std::vector<uint8_t>(g.cells());
+
+  FourColumnArea() { lut.build(g, 36); }
+  void walk(const Cloud& c, const std::vector<uint8_t>& road, const std::vector<uint8_t>& label) {
+    road_area(c.view(), road, 5, 4, lut, 1.0f, scratch, area, label);
+  }
+  [[nodiscard]] uint8_t at(int k, float d) const { return area_at(area, g, k, d); }
+  // Column 0 reached its 10 m row; columns 1-3 stopped after their 2 m row.
+  void expect_only_column_0_went_on() const {
+    EXPECT_EQ(at(0, 9.8f), 1);
+    for (int k = 1; k < 4; ++k) {
+      EXPECT_EQ(at(k, 1.8f), 1) << k;
+      EXPECT_EQ(at(k, 3.3f), 0) << k;  // half way to the stopping return at 4 m (E15)
+    }
+  }
+};
+
 TEST(RoadLabelling, FlatGroundSpacingFromTheBeamTable) {
   // h = 1.73 m, beam at -10 deg meets the ground at 1.73 / tan(10 deg) = 9.8113 m; one column of 2048 is
   // 2 pi / 2048 rad, so the spacing is 0.030101 m and S_dth = 1.75 x that = 0.052676 m.
@@ -321,21 +344,12 @@ TEST(RoadLabelling, RoadAreaStepsOverShortRunsOfGroundThatIsNotRoad) {
                                    kG, kG, kG, kG,  //
                                    kG, kG, kG, kG,  //
                                    kG, kG, kG, kG};
-  const GridShape g{120, 120, 0.2f, 60, 60};
-  PolarLut lut;
-  lut.build(g, 36);
-  std::vector<float> scratch(72);
-  std::vector<uint8_t> area(g.cells());
-  const auto at = [&](int k, float d) { return area_at(area, g, k, d); };
-  road_area(c.view(), road, 5, 4, lut, 1.0f, scratch, area, label);
-  EXPECT_EQ(at(0, 9.8f), 1);
-  for (int k = 1; k < 4; ++k) {
-    EXPECT_EQ(at(k, 1.8f), 1) << k;
-    EXPECT_EQ(at(k, 3.3f), 0) << k;  // half way to the stopping return at 4 m (E15)
-  }
+  FourColumnArea a;
+  a.walk(c, road, label);
+  a.expect_only_column_0_went_on();
   // Without labels: the paper's walk, every column ends at its first non-road return.
-  road_area(c.view(), road, 5, 4, lut, 1.0f, scratch, area);
-  EXPECT_EQ(at(0, 3.3f), 0);
+  road_area(c.view(), road, 5, 4, a.lut, 1.0f, a.scratch, a.area);
+  EXPECT_EQ(a.at(0, 3.3f), 0);
 }
 
 TEST(RoadLabelling, RoadAreaGoesOnPastAStandingObstacleToRoadAtTheRoadsHeight) {
@@ -367,18 +381,9 @@ TEST(RoadLabelling, RoadAreaGoesOnPastAStandingObstacleToRoadAtTheRoadsHeight) {
                                    kO, kO, kO, kO,  //
                                    kG, kG, kG, kG,  //
                                    kG, kG, kG, kG};
-  const GridShape g{120, 120, 0.2f, 60, 60};
-  PolarLut lut;
-  lut.build(g, 36);
-  std::vector<float> scratch(72);
-  std::vector<uint8_t> area(g.cells());
-  const auto at = [&](int k, float d) { return area_at(area, g, k, d); };
-  road_area(c.view(), road, 5, 4, lut, 1.0f, scratch, area, label);
-  EXPECT_EQ(at(0, 9.8f), 1);
-  for (int k = 1; k < 4; ++k) {
-    EXPECT_EQ(at(k, 1.8f), 1) << k;
-    EXPECT_EQ(at(k, 3.3f), 0) << k;  // half way to the stopping return at 4 m (E15)
-  }
+  FourColumnArea a;
+  a.walk(c, road, label);
+  a.expect_only_column_0_went_on();
 }
 
 TEST(RoadLabelling, RoadAreaGoesOnUpAGradeInTheCorridorUntilAStep) {

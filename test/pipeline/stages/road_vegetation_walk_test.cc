@@ -7,49 +7,26 @@
 #include <vector>
 
 #include "pipeline/stages/road_labelling.h"
+#include "test/support/diagonal_column.h"
 
 namespace drivable::pipeline {
 namespace {
 
-constexpr uint8_t kG = static_cast<uint8_t>(PointLabel::kGround);
 constexpr uint8_t kV = kShortVegetation, kT = kTallVegetation;
 
-struct Return {
-  float d, z;  // horizontal distance along the column (metres), height
-  uint8_t road, vegetation;
-};
+using Return = test::ColumnReturn;  // every return labelled ground
 
-class VegetationWalk : public ::testing::Test {
+class VegetationWalk : public ::testing::Test, public test::WalkGrid {
  protected:
-  GridShape grid{200, 200, 0.2f, 100, 100};
-  PolarLut lut;
-  std::vector<float> scratch = std::vector<float>(72);
-  std::vector<uint8_t> area = std::vector<uint8_t>(grid.cells()), step = std::vector<uint8_t>(grid.cells(), 0),
-                       obstacle = std::vector<uint8_t>(grid.cells(), 0);
-  void SetUp() override { lut.build(grid, 36); }
+  VegetationWalk() : WalkGrid(200) {}
 
   // The farthest distance along the column that the road area covers.
   float reach(const std::vector<Return>& column, bool with_vegetation = true) {
-    std::vector<float> x, y, z, r;
-    std::vector<uint8_t> road, label, vegetation(grid.cells(), 0);
-    for (const Return& p : column) {
-      x.push_back(p.d * std::sqrt(0.5f));
-      y.push_back(p.d * std::sqrt(0.5f));
-      z.push_back(p.z);
-      r.push_back(p.d);
-      road.push_back(p.road);
-      label.push_back(kG);
-      vegetation[static_cast<std::size_t>(grid.cell_of(x.back(), y.back()))] = p.vegetation;
-    }
+    const test::DiagonalColumn c(column, grid);
     const RoadGradeWalk walk{grid, step, obstacle, kRoadMaxGrade, 2.5f,
-                             with_vegetation ? std::span<const uint8_t>(vegetation) : std::span<const uint8_t>()};
-    const auto rows = static_cast<int>(column.size());
-    road_area(PointsView{x, y, z, r}, road, rows, 1, lut, 1.0f, scratch, area, label, &walk);
-    float far = 0.0f;
-    for (float d = 0.1f; d < 19.0f; d += 0.1f) {
-      if (area[static_cast<std::size_t>(grid.cell_of(d * std::sqrt(0.5f), d * std::sqrt(0.5f)))]) far = d;
-    }
-    return far;
+                             with_vegetation ? std::span<const uint8_t>(c.vegetation) : std::span<const uint8_t>()};
+    road_area(c.view(), c.road, c.rows(), 1, lut, 1.0f, scratch, area, c.label, &walk);
+    return test::diagonal_reach(area, grid, 19.0f);
   }
 };
 
