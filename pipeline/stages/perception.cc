@@ -280,6 +280,7 @@ RoadStage::RoadStage(const config::Config& config, const drivers::ImageGeometry&
   parent_.assign(pixels, 0);
   size_.assign(pixels, 0);
   candidate_.assign(pixels, 0);
+  ramp_.assign(pixels, 0);
   road_labels_.assign(pixels, 0);
   field_seeds_.assign(static_cast<std::size_t>(std::max(geometry.cols, 1)), 0);
 }
@@ -319,8 +320,9 @@ void RoadStage::process(Frame& frame) noexcept {
   ComponentAnchor anchor;
   // A tilted sensor's lowest beam lands farther on one side (up to h / tan(-(lowest + tilt))): the anchor must reach it.
   anchor.radius_m = blind_radius(lowest + tilt, height, blind_margin_m_, max_distance_m_) + kAnchorReachM;
+  mark_ring_ramps(points, rows, cols, ramp_);
   keep_large_components(candidate_, points, kMaxLinkStepM, rows, cols, min_component_, anchor, parent_, size_,
-                        head(b.road_pixel, pixels_of(frame)));
+                        head(b.road_pixel, pixels_of(frame)), ramp_);
   const bool vegetation = b.short_vegetation_cells > 0;
   RoadGradeWalk grade_walk{grid_, b.step_cell, b.obstacle_cell, kRoadMaxGrade, 2.5f,
                            vegetation ? std::span<const uint8_t>(b.vegetation_cell) : std::span<const uint8_t>()};

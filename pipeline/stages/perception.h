@@ -119,7 +119,7 @@ class RoadStage final : public Stage {
   std::vector<float> s_dth_, boundary_, gaps_;
   std::vector<int32_t> stride_, index_, parent_, size_;
   std::vector<int32_t> field_seeds_;  // E21: one per column
-  std::vector<uint8_t> candidate_, road_labels_;
+  std::vector<uint8_t> candidate_, road_labels_, ramp_;
 };
 
 // Reachable area M3 (Section 3.1) on the half-resolution grid.

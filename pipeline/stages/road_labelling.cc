@@ -94,15 +94,24 @@ struct LinkBits {
   uint64_t candidate = 0, h = 0, v = 0, hb = 0;
 };
 
-void scalar_link_bits(std::span<const uint8_t> cand, std::span<const float> z, float step, std::size_t i, bool first,
-                      bool has_below, std::size_t ucols, int bit, LinkBits& b) noexcept {
+// The stricter step of links across rings at ring ramps (mark_ring_ramps); an empty `ramp` has none.
+struct RampLinks {
+  std::span<const uint8_t> ramp;
+  float step_m = 0.0f;
+};
+
+void scalar_link_bits(std::span<const uint8_t> cand, std::span<const float> z, float step, const RampLinks& ramps,
+                      std::size_t i, bool first, bool has_below, std::size_t ucols, int bit, LinkBits& b) noexcept {
   if (!cand[i]) return;
   const uint64_t one = uint64_t{1} << bit;
   b.candidate |= one;
   if (!first && cand[i - 1] && close_heights(z[i], z[i - 1], step)) b.h |= one;
   if (!has_below) return;
   const std::size_t below = i - ucols;
-  if (cand[below] && close_heights(z[i], z[below], step)) b.v |= one;
+  const bool here_lower = z[i] <= z[below];
+  const bool ramp = !ramps.ramp.empty() && (ramps.ramp[here_lower ? i : below] != 0 ||
+                                            ramps.ramp[here_lower ? below : i] == kRampBothWays);
+  if (cand[below] && close_heights(z[i], z[below], ramp ? ramps.step_m : step)) b.v |= one;
   if (!first && cand[below] && cand[below - 1] && close_heights(z[below - 1], z[below], step)) b.hb |= one;
 }
 
@@ -124,9 +133,24 @@ unsigned close16(const float* a, const float* b, __m128 step) noexcept {
   return bits;
 }
 
+// Bit j set where bytes[j] == value, j < 16.
+unsigned equal16(const uint8_t* bytes, uint8_t value) noexcept {
+  const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bytes));
+  return static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(v, _mm_set1_epi8(static_cast<char>(value)))));
+}
+
+// Bit j set where a[j] <= b[j], j < 16.
+unsigned lower_or_equal16(const float* a, const float* b) noexcept {
+  unsigned bits = 0;
+  for (int q = 0; q < 16; q += 4) {
+    bits |= static_cast<unsigned>(_mm_movemask_ps(_mm_cmple_ps(_mm_loadu_ps(a + q), _mm_loadu_ps(b + q)))) << q;
+  }
+  return bits;
+}
+
 // scalar_link_bits for sixteen pixels i .. i + 15 of one row that have a pixel before them in the row.
-void link_bits16(std::span<const uint8_t> cand, std::span<const float> z, __m128 step, std::size_t i, bool has_below,
-                 std::size_t ucols, int bit, LinkBits& b) noexcept {
+void link_bits16(std::span<const uint8_t> cand, std::span<const float> z, __m128 step, std::span<const uint8_t> ramp,
+                 __m128 ramp_step, std::size_t i, bool has_below, std::size_t ucols, int bit, LinkBits& b) noexcept {
   const unsigned c = nonzero16(cand.data() + i);
   // Without a candidate every bit is 0 but hb, which only counts with v (link_components), so it may stay 0 too.
   if (c == 0) return;
@@ -136,7 +160,15 @@ void link_bits16(std::span<const uint8_t> cand, std::span<const float> z, __m128
   if (!has_below) return;
   const std::size_t below = i - ucols;
   const unsigned cb = nonzero16(cand.data() + below);
-  const unsigned v = c & cb & close16(z.data() + i, z.data() + below, step);
+  unsigned close = close16(z.data() + i, z.data() + below, step);
+  if (!ramp.empty()) {
+    const unsigned here_lower = lower_or_equal16(z.data() + i, z.data() + below);
+    const unsigned any_i = nonzero16(ramp.data() + i), any_b = nonzero16(ramp.data() + below);
+    const unsigned both_i = equal16(ramp.data() + i, kRampBothWays), both_b = equal16(ramp.data() + below, kRampBothWays);
+    const unsigned on_ramp = (here_lower & (any_i | both_b)) | (~here_lower & (any_b | both_i));
+    if (on_ramp != 0) close = (close & ~on_ramp) | (close16(z.data() + i, z.data() + below, ramp_step) & on_ramp);
+  }
+  const unsigned v = c & cb & close;
   const unsigned hb = cb & nonzero16(cand.data() + below - 1) & close16(z.data() + below - 1, z.data() + below, step);
   b.v |= uint64_t{v} << bit;
   b.hb |= uint64_t{hb} << bit;
@@ -145,7 +177,7 @@ void link_bits16(std::span<const uint8_t> cand, std::span<const float> z, __m128
 
 // Link bits of columns c0 .. c0 + count - 1 (count <= 64) of row r; without `vertical`, only candidate and h.
 LinkBits link_bits(std::span<const uint8_t> cand, std::span<const float> z, float step, int r, int cols, int c0,
-                   int count, bool vertical = true) noexcept {
+                   int count, bool vertical = true, const RampLinks& ramps = {}) noexcept {
   const bool has_below = vertical && r > 0;
   LinkBits b;
   const auto ucols = static_cast<std::size_t>(cols);
@@ -161,18 +193,21 @@ LinkBits link_bits(std::span<const uint8_t> cand, std::span<const float> z, floa
     if (_mm_movemask_epi8(_mm_cmpeq_epi8(any, _mm_setzero_si128())) == 0xffff) return b;
   }
   const __m128 vstep = _mm_set1_ps(step);
+  const __m128 vramp = _mm_set1_ps(ramps.step_m);
   for (; j + 16 <= count; j += 16) {
     if (c0 + j == 0) {  // the row's first pixel has no pixel before it: per pixel
       for (int q = j; q < j + 16; ++q) {
-        scalar_link_bits(cand, z, step, row0 + static_cast<std::size_t>(c0 + q), c0 + q == 0, has_below, ucols, q, b);
+        scalar_link_bits(cand, z, step, ramps, row0 + static_cast<std::size_t>(c0 + q), c0 + q == 0, has_below, ucols,
+                         q, b);
       }
       continue;
     }
-    link_bits16(cand, z, vstep, row0 + static_cast<std::size_t>(c0 + j), has_below, ucols, j, b);
+    link_bits16(cand, z, vstep, ramps.ramp, vramp, row0 + static_cast<std::size_t>(c0 + j), has_below, ucols, j, b);
   }
 #endif
   for (; j < count; ++j) {
-    scalar_link_bits(cand, z, step, row0 + static_cast<std::size_t>(c0 + j), c0 + j == 0, has_below, ucols, j, b);
+    scalar_link_bits(cand, z, step, ramps, row0 + static_cast<std::size_t>(c0 + j), c0 + j == 0, has_below, ucols, j,
+                     b);
   }
   return b;
 }
@@ -198,7 +233,7 @@ void for_each_segment(const LinkBits& b, int count, F f) noexcept {
 // The links are bit masks of 64 pixels. parent[x] <= x throughout (unite keeps the smaller root), which
 // flatten_and_count relies on. Entries of pixels that are not candidates are not written.
 void link_components(std::span<const uint8_t> candidate, std::span<const float> z, float max_step_m, int rows,
-                     int cols, std::span<int32_t> parent) noexcept {
+                     int cols, const RampLinks& ramps, std::span<int32_t> parent) noexcept {
   const auto ucols = static_cast<std::size_t>(cols);
   for (int r = 0; r < rows; ++r) {
     const std::size_t row0 = static_cast<std::size_t>(r) * ucols;
@@ -206,7 +241,7 @@ void link_components(std::span<const uint8_t> candidate, std::span<const float> 
     uint64_t down_carry = 0;  // v of the block's previous pixel
     for (int c0 = 0; c0 < cols; c0 += 64) {
       const int count = std::min(64, cols - c0);
-      const LinkBits b = link_bits(candidate, z, max_step_m, r, cols, c0, count);
+      const LinkBits b = link_bits(candidate, z, max_step_m, r, cols, c0, count, true, ramps);
       const auto base = static_cast<int32_t>(row0) + c0;
       for_each_segment(b, count, [&](int first, int end, bool starts) noexcept {
         if (starts) start = base + first;
@@ -357,13 +392,31 @@ int32_t strongest_anchor(std::span<const uint8_t> candidate, std::span<const int
 
 }  // namespace
 
+void mark_ring_ramps(const PointsView& points, int rows, int cols, std::span<uint8_t> ramp) noexcept {
+  const auto ucols = static_cast<std::size_t>(std::max(cols, 0));
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t row0 = static_cast<std::size_t>(r) * ucols;
+    std::fill_n(ramp.begin() + static_cast<std::ptrdiff_t>(row0), ucols, uint8_t{0});
+    for (std::size_t c = kRampHalfSpan; c + kRampHalfSpan < ucols; ++c) {
+      const std::size_t a = row0 + c - kRampHalfSpan, e = row0 + c + kRampHalfSpan;
+      const bool both = points.range_m[a] > 0.0f && points.range_m[e] > 0.0f;
+      if (!both || std::fabs(points.z[e] - points.z[a]) <= kRampRiseM) {
+        ramp[row0 + c] = 0;
+      } else {
+        ramp[row0 + c] = points.range_m[row0 + c] < kRampBothWaysRangeM ? kRampBothWays : kRampBelowOnly;
+      }
+    }
+  }
+}
+
 int keep_large_components(std::span<const uint8_t> candidate, const PointsView& points, float max_step_m, int rows,
                           int cols, int min_pixels, const ComponentAnchor& anchor, std::span<int32_t> parent,
-                          std::span<int32_t> size, std::span<uint8_t> road) noexcept {
+                          std::span<int32_t> size, std::span<uint8_t> road, std::span<const uint8_t> ramp) noexcept {
   const std::size_t n = candidate.size();
   const int map_rows = cols > 0 ? std::min(std::max(rows, 0), static_cast<int>(n / static_cast<std::size_t>(cols))) : 0;
   const std::size_t grid = static_cast<std::size_t>(map_rows) * static_cast<std::size_t>(std::max(cols, 0));
-  link_components(candidate, points.z, max_step_m, map_rows, cols, parent);
+  const std::span<const uint8_t> map_ramp = ramp.size() >= grid ? ramp : std::span<const uint8_t>();
+  link_components(candidate, points.z, max_step_m, map_rows, cols, RampLinks{map_ramp, kMaxRampLinkStepM}, parent);
   flatten_and_count(candidate, points, max_step_m, map_rows, cols, anchor, parent, size);
   // Pixels past the range map (a longer candidate span) are components of their own.
   for (std::size_t i = grid; i < n; ++i) {

@@ -55,9 +55,24 @@ struct ComponentAnchor {
 // 4-connected components of the candidates on the range map (columns wrap; neighbours whose z differ by more than
 // `max_step_m` are not connected); pixels of components with at least `min_pixels` pixels that touch the anchor
 // become road. `parent` and `size` are scratch of rows * cols entries. Returns the road pixels.
+// Extension E23 (docs/perception.md): with `ramp` (mark_ring_ramps) given, a link across rings needs heights within
+// kMaxRampLinkStepM when its lower pixel is a ramp pixel, or its higher one a kRampBothWays pixel. A ring climbing a
+// kerb face has returns at every height between road and sidewalk, each within kMaxLinkStepM of both.
 int keep_large_components(std::span<const uint8_t> candidate, const PointsView& points, float max_step_m, int rows,
                           int cols, int min_pixels, const ComponentAnchor& anchor, std::span<int32_t> parent,
-                          std::span<int32_t> size, std::span<uint8_t> road) noexcept;
+                          std::span<int32_t> size, std::span<uint8_t> road,
+                          std::span<const uint8_t> ramp = {}) noexcept;
+
+// E23: ramp[i] != 0 where the ring climbs: the returns kRampHalfSpan columns before and after pixel i (same row)
+// differ in height by more than kRampRiseM. kRampBothWays within kRampBothWaysRangeM of the sensor, kRampBelowOnly
+// beyond: far out, the foot of a face is often a column's last return on the road, and the only link that carries the
+// road up to the face is from the ring below. rows * cols entries; the first and last kRampHalfSpan columns are 0.
+inline constexpr std::size_t kRampHalfSpan = 2;
+inline constexpr float kRampRiseM = 0.025f;
+inline constexpr float kMaxRampLinkStepM = 0.035f;
+inline constexpr float kRampBothWaysRangeM = 20.0f;
+inline constexpr uint8_t kRampBelowOnly = 1, kRampBothWays = 2;
+void mark_ring_ramps(const PointsView& points, int rows, int cols, std::span<uint8_t> ramp) noexcept;
 
 // Road area M2 ("road points connected end to end", Fig. 7): in every range-map column the road points met from the
 // lowest beam upwards until the first return that is not road (a kerb face, an obstacle) give the column's reach;

@@ -48,8 +48,10 @@ Map random_map(int rows, int cols, float fill, std::mt19937& rng) {
 
 // The contract: 4-connected components of the candidates (columns wrap; neighbours whose z differ by more than the
 // limit are apart); the strongest anchor any component of at least min_pixels has (ahead > near > none) selects
-// the large components kept.
-std::vector<uint8_t> flood_fill_reference(const Map& m, int min_pixels, const ComponentAnchor& a) {
+// the large components kept. With `ramp`, a link between rows needs kMaxRampLinkStepM when its lower pixel is a ramp
+// pixel or its higher one a kRampBothWays pixel.
+std::vector<uint8_t> flood_fill_reference(const Map& m, int min_pixels, const ComponentAnchor& a,
+                                          const std::vector<uint8_t>* ramp = nullptr) {
   const int n = m.rows * m.cols;
   std::vector<int> component(static_cast<std::size_t>(n), -1);
   struct Info {
@@ -82,7 +84,12 @@ std::vector<uint8_t> flood_fill_reference(const Map& m, int min_pixels, const Co
       for (int j : neighbours) {
         if (j < 0) continue;
         const auto uj = static_cast<std::size_t>(j);
-        if (!m.candidate[uj] || component[uj] >= 0 || std::fabs(m.z[ui] - m.z[uj]) > kStep) continue;
+        const bool across_rows = j / m.cols != row;
+        const std::size_t lower = m.z[ui] <= m.z[uj] ? ui : uj, higher = lower == ui ? uj : ui;
+        const bool on_ramp = ramp != nullptr && across_rows &&
+                             ((*ramp)[lower] != 0 || (*ramp)[higher] == kRampBothWays);
+        const float limit = on_ramp ? kMaxRampLinkStepM : kStep;
+        if (!m.candidate[uj] || component[uj] >= 0 || std::fabs(m.z[ui] - m.z[uj]) > limit) continue;
         component[uj] = id;
         queue.push_back(j);
       }
@@ -130,6 +137,33 @@ TEST(RoadComponents, SameRoadAsAFloodFillOnRandomMaps) {
   // The maps exercise both outcomes: some road, and road that is only part of the candidates.
   EXPECT_GT(kept_maps, 100);
   EXPECT_GT(partial_maps, 50);
+}
+
+TEST(RoadComponents, RampPixelsTightenOnlyTheLinksAcrossRowsOnRandomMaps) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  const int shapes[][2] = {{2, 2}, {4, 7}, {6, 30}, {16, 64}, {9, 33}, {3, 150}, {4, 128}};
+  int differ = 0;
+  for (int trial = 0; trial < 140; ++trial) {
+    const int rows = shapes[trial % 7][0], cols = shapes[trial % 7][1];
+    Map m = random_map(rows, cols, 0.8f, rng);
+    // Heights between the two limits, so that the ramp decides: rows alternate between two levels 0.06 apart.
+    for (std::size_t i = 0; i < m.z.size(); ++i) m.z[i] = ((i / static_cast<std::size_t>(cols)) % 2) * 0.06f + 0.01f * u(rng);
+    std::vector<uint8_t> ramp(m.z.size());
+    for (auto& v : ramp) {
+      const float p = u(rng);
+      v = p < 0.15f ? kRampBelowOnly : (p < 0.3f ? kRampBothWays : 0);
+    }
+    const auto n = static_cast<std::size_t>(rows * cols);
+    std::vector<int32_t> parent(n, -7), size(n, 1 << 29);
+    std::vector<uint8_t> road(n, 9);
+    const int min_pixels = 1 + (rows * cols) / 10;
+    keep_large_components(m.candidate, m.view(), kStep, rows, cols, min_pixels, ComponentAnchor{}, parent, size, road,
+                          ramp);
+    ASSERT_EQ(road, flood_fill_reference(m, min_pixels, ComponentAnchor{}, &ramp)) << "trial " << trial;
+    differ += road != flood_fill_reference(m, min_pixels, ComponentAnchor{}) ? 1 : 0;
+  }
+  EXPECT_GT(differ, 20);  // the ramps changed the road of many maps
 }
 
 TEST(RoadComponents, ALinkAcrossTheWrapJoinsRunsAtBothEnds) {
