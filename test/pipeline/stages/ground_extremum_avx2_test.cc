@@ -10,36 +10,10 @@
 
 #include "pipeline/stages/front_simd.h"
 #include "pipeline/stages/ground_model.h"
+#include "test/support/equation7_reference.h"
 
 namespace drivable::pipeline {
 namespace {
-
-// Eq. 7 for one cell: neighbours (i, j + a) then (i + a, j) for a = -far, -near, near, far, positive ones only; the
-// mean, then weights (|v - mean| + 1e-3)^-2 and the weighted mean, in float.
-float equation7(const std::vector<float>& src, int rows, int cols, int r, int c, int near, int far) {
-  const auto at = [&](int rr, int cc) { return src[static_cast<std::size_t>(rr * cols + cc)]; };
-  const float centre = at(r, c);
-  if (centre <= 0.0f) return centre;
-  std::vector<float> v;
-  for (int a : {-far, -near, near, far}) {
-    if (c + a >= 0 && c + a < cols && at(r, c + a) > 0.0f) v.push_back(at(r, c + a));
-    if (r + a >= 0 && r + a < rows && at(r + a, c) > 0.0f) v.push_back(at(r + a, c));
-  }
-  if (v.size() < 2) return centre;
-  const float lo = *std::min_element(v.begin(), v.end()), hi = *std::max_element(v.begin(), v.end());
-  if (centre < hi && centre > lo) return centre;
-  if (hi == lo) return lo;
-  float sum = 0.0f;
-  for (float x : v) sum += x;
-  const float mean = sum / static_cast<float>(v.size());
-  float wsum = 0.0f, acc = 0.0f;
-  for (float x : v) {
-    const float d = std::fabs(x - mean) + 1e-3f;
-    wsum += 1.0f / (d * d);
-    acc += (1.0f / (d * d)) * x;
-  }
-  return acc / wsum;
-}
 
 // Grey values with unknown cells, ties (a few levels) and flat patches where the dilation copied one value.
 std::vector<float> random_model(int rows, int cols, unsigned seed) {
@@ -72,7 +46,7 @@ TEST(GroundExtremumAvx2, EightCellPathEqualsTheSse2PathAndTheOneCellEquation) {
     for (int r = 0; r < rows; ++r)
       for (int c = 0; c < cols; ++c) {
         const auto i = static_cast<std::size_t>(r * cols + c);
-        ASSERT_EQ(avx2[i], equation7(src, rows, cols, r, c, 3, 7)) << r << "," << c;
+        ASSERT_EQ(avx2[i], test::equation7(src, rows, cols, r, c, 3, 7)) << r << "," << c;
         changed += avx2[i] != src[i] ? 1 : 0;
       }
     EXPECT_GT(changed, 50);  // the weighted mean was computed, not only copies

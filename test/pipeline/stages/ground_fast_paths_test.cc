@@ -13,6 +13,8 @@
 
 #include "pipeline/stages/ground_model.h"
 #include "pipeline/stages/ground_refine.h"
+#include "test/support/cell_scene.h"
+#include "test/support/equation7_reference.h"
 
 namespace drivable::pipeline {
 namespace {
@@ -23,14 +25,7 @@ constexpr auto kGroundLabel = static_cast<uint8_t>(PointLabel::kGround);
 
 // A random scene on a rows x cols map: points with a cell (or -1), the Max-Min statistics of their cells (some
 // cells tall obstacles) and a ground model with unknown cells.
-struct Scene {
-  int rows = 0, cols = 0;
-  std::vector<float> x, y, z, range;
-  std::vector<int32_t> pixel_cell;
-  std::vector<uint8_t> state;
-  std::vector<float> min_z, max_z, g;
-  [[nodiscard]] PointsView view() const { return PointsView{x, y, z, range}; }
-};
+using Scene = test::CellScene;
 
 Scene random_scene(int rows, int cols, std::size_t points, unsigned seed, float height_limit_m) {
   std::mt19937 rng(seed);
@@ -225,37 +220,6 @@ TEST(GroundRefineFastPaths, RaisedGroundUsesTheLowestPositiveModelOfThe5x5Window
   EXPECT_GT(raised, 0);
 }
 
-// Eq. 7 in float with the operations in the order ground_model.h states (neighbours (i, j + a) then (i + a, j) for
-// a = -far, -near, near, far; mean; weights), which the vector path must reproduce bit for bit.
-float eq7_float(const std::vector<float>& src, int rows, int cols, int r, int c) {
-  const float centre = src[static_cast<std::size_t>(r * cols + c)];
-  if (centre <= 0.0f) return centre;
-  std::vector<float> v;
-  for (int a : {-7, -3, 3, 7}) {
-    if (c + a >= 0 && c + a < cols && src[static_cast<std::size_t>(r * cols + c + a)] > 0.0f) {
-      v.push_back(src[static_cast<std::size_t>(r * cols + c + a)]);
-    }
-    if (r + a >= 0 && r + a < rows && src[static_cast<std::size_t>((r + a) * cols + c)] > 0.0f) {
-      v.push_back(src[static_cast<std::size_t>((r + a) * cols + c)]);
-    }
-  }
-  if (v.size() < 2) return centre;
-  const float lo = *std::min_element(v.begin(), v.end()), hi = *std::max_element(v.begin(), v.end());
-  if (centre < hi && centre > lo) return centre;
-  if (hi == lo) return lo;
-  float sum = 0.0f;
-  for (float x : v) sum += x;
-  const float ave = sum / static_cast<float>(v.size());
-  float wsum = 0.0f, acc = 0.0f;
-  for (float x : v) {
-    const float d = std::fabs(x - ave) + 1e-3f;
-    const float w = 1.0f / (d * d);
-    wsum += w;
-    acc += w * x;
-  }
-  return acc / wsum;
-}
-
 TEST(GroundModelFastPaths, ExtremumFilterEqualsTheOneCellEquation7BitForBit) {
   std::mt19937 rng(21);
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
@@ -268,7 +232,7 @@ TEST(GroundModelFastPaths, ExtremumFilterEqualsTheOneCellEquation7BitForBit) {
   for (int r = 0; r < rows; ++r) {
     for (int c = 0; c < cols; ++c) {
       const auto i = static_cast<std::size_t>(r * cols + c);
-      const float expected = eq7_float(src, rows, cols, r, c);
+      const float expected = test::equation7(src, rows, cols, r, c, 3, 7);
       ASSERT_EQ(dst[i], expected) << r << "," << c;
       changed += dst[i] != src[i];
     }

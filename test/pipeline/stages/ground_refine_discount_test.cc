@@ -12,6 +12,7 @@
 #include "pipeline/stages/ground_model.h"
 #include "pipeline/stages/ground_refine.h"
 #include "pipeline/stages/overhead.h"
+#include "test/support/cell_scene.h"
 
 namespace drivable::pipeline {
 namespace {
@@ -20,15 +21,7 @@ constexpr auto kGroundCell = static_cast<uint8_t>(CellState::kGround);
 constexpr auto kObstacleCell = static_cast<uint8_t>(CellState::kObstacle);
 constexpr float kClearance = 2.5f;
 
-struct Scene {
-  int rows = 0, cols = 0;
-  std::vector<float> x, y, z, range;
-  std::vector<int32_t> pixel_cell;
-  std::vector<uint8_t> state;
-  std::vector<float> min_z, max_z, g;
-  [[nodiscard]] PointsView view() const { return PointsView{x, y, z, range}; }
-  [[nodiscard]] std::size_t cells() const { return static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols); }
-};
+using Scene = test::CellScene;
 
 // Points on a band of cells: ground, raised ground, walls, and overhead points above the clearance.
 Scene random_scene(int rows, int cols, std::size_t points, unsigned seed, float height_limit_m) {

@@ -13,6 +13,7 @@
 #include "pipeline/stages/ground_model.h"
 #include "pipeline/stages/ground_refine.h"
 #include "pipeline/stages/overhead.h"
+#include "test/support/cell_scene.h"
 
 namespace drivable::pipeline {
 namespace {
@@ -21,14 +22,7 @@ constexpr auto kGroundCell = static_cast<uint8_t>(CellState::kGround);
 constexpr auto kObstacleCell = static_cast<uint8_t>(CellState::kObstacle);
 constexpr float kClearance = 2.5f;
 
-struct RunScene {
-  int rows = 0, cols = 0;
-  std::vector<float> x, y, z, range;
-  std::vector<int32_t> pixel_cell;
-  std::vector<uint8_t> state;
-  std::vector<float> min_z, max_z, g;
-  [[nodiscard]] PointsView view() const { return PointsView{x, y, z, range}; }
-  [[nodiscard]] std::size_t cells() const { return static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols); }
+struct RunScene : test::CellScene {
   void add(int32_t cell, float height) {
     pixel_cell.push_back(cell);
     x.push_back(0.0f);
