@@ -9,16 +9,15 @@
 #include "drivers/registry/registry.h"
 #include "drivers/velodyne/velodyne.h"
 #include "test/support/test_paths.h"
+#include "test/support/temp_dir.h"
 
 namespace drivable::drivers {
 namespace {
 
+// One directory per test process (removed at exit), so that parallel runs do not share files.
 std::string write_temp(const std::string& name, const std::string& text) {
-  const auto dir = std::filesystem::temp_directory_path() / "drvcore_calibration_test";
-  std::filesystem::create_directories(dir);
-  const auto path = dir / name;
-  std::ofstream(path) << text;
-  return path.string();
+  static const drivable::test::TempDir dir("drvcore-calibration-test");
+  return dir.write(name, text);
 }
 
 TEST(VelodyneCalibration, EmptyPathIsTheNominalTable) {

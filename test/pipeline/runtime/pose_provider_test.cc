@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/runtime/pose_provider.h"
+#include "test/support/temp_dir.h"
 
 namespace drivable::pipeline::runtime {
 namespace {
@@ -47,10 +48,10 @@ TEST(PoseTrack, NeverExtrapolatesFar) {
   EXPECT_FALSE(pose_from_track(gap, 2'500'000'000).valid);
 }
 
+// One directory per test process (removed at exit), so that parallel runs do not share files.
 std::filesystem::path write_csv(const std::string& name, const std::string& text) {
-  const auto p = std::filesystem::temp_directory_path() / name;
-  std::ofstream(p) << text;
-  return p;
+  static const drivable::test::TempDir dir("drivable-pose-test");
+  return dir.write(name, text);
 }
 
 TEST(CsvPoses, ParsesAndInterpolates) {

@@ -386,6 +386,31 @@ TEST(RoadLabelling, RoadAreaGoesOnPastAStandingObstacleToRoadAtTheRoadsHeight) {
   a.expect_only_column_0_went_on();
 }
 
+TEST(RoadLabelling, RoadAreaResumesPastAnOccluderOnlyWithinKOccludedGapM) {
+  // E14's gap. One column straight ahead: road at 2 m, a box (obstacle returns 1.0 and 1.1 m up) at 4 and 4.5 m,
+  // then road again and road 1 m further. Within kOccludedGapM of the last road point the walk resumes; further on
+  // it stops at the box (and the area goes half way to it, E15). E26 (docs/perception.md) tried 40 m.
+  const GridShape g{400, 60, 0.2f, 10, 30};
+  PolarLut lut;
+  lut.build(g, 36);
+  std::vector<float> scratch(72);
+  std::vector<uint8_t> area(g.cells());
+  constexpr auto kG = static_cast<uint8_t>(PointLabel::kGround), kO = static_cast<uint8_t>(PointLabel::kObstacle);
+  const std::vector<uint8_t> road{1, 0, 0, 1, 1}, label{kG, kO, kO, kG, kG};
+  const auto reach = [&](float resume_x) {
+    Cloud c;
+    for (const auto& [x, z] : {std::pair{2.0f, 0.0f}, {4.0f, 1.0f}, {4.5f, 1.1f}, {resume_x, 0.0f}, {resume_x + 1.0f, 0.0f}})
+      c.add(x, 0.0f, z);
+    road_area(c.view(), road, 5, 1, lut, 1.0f, scratch, area, label);
+    float far = 0.0f;
+    for (float x = 0.1f; x < 75.0f; x += 0.2f)
+      if (area[static_cast<std::size_t>(g.cell_of(x, 0.1f))]) far = x;
+    return far;
+  };
+  EXPECT_NEAR(reach(2.0f + kOccludedGapM - 1.0f), 2.0f + kOccludedGapM, 0.25f);
+  EXPECT_NEAR(reach(2.0f + kOccludedGapM + 1.0f), 3.0f, 0.25f);
+}
+
 TEST(RoadLabelling, RoadAreaGoesOnUpAGradeInTheCorridorUntilAStep) {
   // One column straight ahead (x, y = 0): road at 2 and 4 m (z 0), then ground, not road, climbing 15 %: 6 m (0.3),
   // 8 m (0.6), 10 m (0.9) -> the walk reaches 10 m. Same with a step cell at 9 m: it ends at 8 m, and the area half

@@ -12,6 +12,7 @@
 #include "tools/simcore/capture.h"
 #include "tools/simcore/evaluate.h"
 #include "tools/simcore/scene_yaml.h"
+#include "test/support/temp_dir.h"
 
 namespace drivable::sim {
 namespace {
@@ -40,8 +41,8 @@ TEST_P(SceneAccuracy, ScoresStayAtOrAboveThresholds) {
   ASSERT_TRUE(parsed.ok()) << parsed.errors[0].to_string();
   const drivers::SensorModel* model = drivers::find_model("vlp16");
   ASSERT_NE(model, nullptr);
-  const auto dir = std::filesystem::temp_directory_path() / (std::string("drivable_accuracy_") + t.scene);
-  std::filesystem::remove_all(dir);
+  const drivable::test::TempDir temp(std::string("drivable-accuracy-") + t.scene);  // unique: runs may overlap
+  const auto& dir = temp.path();
   const World world(parsed.scene);
   CaptureOptions o;
   o.frames = 2;
@@ -64,7 +65,6 @@ TEST_P(SceneAccuracy, ScoresStayAtOrAboveThresholds) {
   EXPECT_GE(r.grid.drivable.iou().value_or(0.0), t.drivable_iou) << t.scene;
   EXPECT_GE(r.grid.obstacle.iou().value_or(0.0), t.obstacle_iou) << t.scene;
   EXPECT_LT(static_cast<double>(r.points_unmatched), 0.01 * static_cast<double>(r.points_matched)) << t.scene;
-  std::filesystem::remove_all(dir);
 }
 
 INSTANTIATE_TEST_SUITE_P(Library, SceneAccuracy, ::testing::ValuesIn(kThresholds), [](const auto& param_info) {

@@ -11,6 +11,7 @@
 #include "tools/simcore/match.h"
 #include "tools/simcore/replay.h"
 #include "tools/simcore/scene_yaml.h"
+#include "test/support/temp_dir.h"
 
 namespace drivable::sim {
 namespace {
@@ -32,8 +33,8 @@ TEST_P(SimDecode, CaptureDecodesAndMatchesTruth) {
   const SceneResult parsed = parse_scene(kScene, "decode");
   ASSERT_TRUE(parsed.ok());
   const World world(parsed.scene);
-  const auto dir = std::filesystem::temp_directory_path() / (std::string("drivable_sim_decode_") + GetParam());
-  std::filesystem::remove_all(dir);
+  const drivable::test::TempDir temp(std::string("drivable-sim-decode-") + GetParam());
+  const auto& dir = temp.path();
   CaptureOptions o;
   o.frames = 2;
   o.out_dir = dir.string();
@@ -82,7 +83,6 @@ TEST_P(SimDecode, CaptureDecodesAndMatchesTruth) {
   ASSERT_GT(matched, 1000u);
   EXPECT_LT(static_cast<double>(unmatched) / static_cast<double>(matched + unmatched), 0.01);
   EXPECT_LT(range_error / static_cast<double>(matched), 2.0 * model->distance_unit_m);
-  std::filesystem::remove_all(dir);
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, SimDecode, ::testing::Values("vlp16", "hdl64e-s2", "rs-helios", "c32-v4"),

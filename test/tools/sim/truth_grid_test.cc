@@ -8,6 +8,7 @@
 #include "test/tools/sim/sim_test_models.h"
 #include "tools/simcore/scene_yaml.h"
 #include "tools/simcore/truth.h"
+#include "test/support/temp_dir.h"
 
 namespace drivable::sim {
 namespace {
@@ -108,7 +109,8 @@ trajectory: {speed_mps: 0}
 }
 
 TEST(TruthFiles, RoundTrip) {
-  const auto dir = std::filesystem::temp_directory_path() / "drivable_truth_test";
+  const drivable::test::TempDir temp("drivable-truth-test");
+  const auto& dir = temp.path();
   std::filesystem::create_directories(dir / "truth");
   std::vector<TruthPoint> pts = {{3, 7, 1, 0, 12.5f, 4.25f}, {9, 0, 3, 0, 359.9f, 80.0f}};
   write_points(scan_file(dir.string(), "points", 4), pts, 16);
@@ -126,7 +128,6 @@ TEST(TruthFiles, RoundTrip) {
   EXPECT_EQ(gb.rows, 3);
   EXPECT_FLOAT_EQ(gb.cell_m, 0.5f);
   EXPECT_FALSE(read_grid(scan_file(dir.string(), "points", 4), gb, err));  // wrong magic
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
