@@ -549,13 +549,14 @@ int field_bridge(const PointsView& points, std::span<const uint8_t> road, std::s
   return -1;
 }
 
-// E25: a walk that E14 paused over obstacle returns and that cannot resume may still bridge to a field (E21) from the
-// first return it paused over (`pending`, a range-map index), when the highest of those returns stood less than
-// kOccluderMinRiseM above the last road point: grass tufts and a verge's face, which Eq. 4 labels obstacle. Something
-// standing (a car, a pole) hides what lies behind it and is no verge. The row to bridge from, or -1.
-int low_pause_bridge_row(std::size_t pending, int cols, float occluder_rise) noexcept {
-  if (pending == kNoStop || cols <= 0 || !(occluder_rise < kOccluderMinRiseM)) return -1;
-  return static_cast<int>(pending / static_cast<std::size_t>(cols));
+// E25: a walk that E14 paused over obstacle returns and that cannot resume at row `row` may still bridge to a field
+// (E21) from that row, when the highest return paused over stood less than kOccluderMinRiseM above the last road
+// point: grass tufts and a verge's face, which Eq. 4 labels obstacle (E14's rise vetted them as the bridge vets its
+// tufts, against the road's height). Something standing (a car, a pole) hides what lies behind it and is no verge.
+// The row to bridge from, or -1 (no pause, or not a low one).
+int low_pause_bridge_row(std::size_t pending, int row, float occluder_rise) noexcept {
+  if (pending == kNoStop || row < 0 || !(occluder_rise < kOccluderMinRiseM)) return -1;
+  return row;
 }
 
 // E12: q goes on from p at a drivable grade with no step or obstacle cell on the line between them.
@@ -690,7 +691,7 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
         const float hidden = std::hypot(points.x[i] - last_x, points.y[i] - last_y);
         if (!ground_return || occluder_rise < kOccluderMinRiseM || std::abs(points.z[i] - last_z) > kMaxLinkStepM ||
             hidden > kOccludedGapM) {
-          const int from = bridge ? low_pause_bridge_row(pending, cols, occluder_rise) : -1;
+          const int from = bridge ? low_pause_bridge_row(pending, r, occluder_rise) : -1;
           const int to =
               from < 0 ? -1 : field_bridge(points, road, point_label, *grade, c, cols, from, rows, last_x, last_y);
           if (to >= 0) {  // E25: the pause was over tufts of the verge; the field lies past them

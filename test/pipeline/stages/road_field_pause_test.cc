@@ -1,5 +1,5 @@
 // E25 (docs/perception.md): a walk that E14 paused over low obstacle returns (grass tufts of a verge) and that cannot
-// resume bridges to the field (E21) from the first return it paused over; a pause over something standing does not.
+// resume bridges to the field (E21) from the return past the pause; a pause over something standing does not.
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -49,12 +49,23 @@ TEST_F(FieldPause, APauseOverSomethingStandingDoesNotBridge) {
   EXPECT_LT(reach(verge_with_tuft(0.4f), true), 5.0f);
 }
 
+TEST_F(FieldPause, AllTheReturnsPausedOverWereVettedLow) {
+  // Four tufts in a row (a verge's face seen by dense beams): E14's rise vetted them against the road's height, so
+  // the bridge starts past them with its own tuft budget.
+  const std::vector<Return> face{{2, 0, 1, 0},           {4, 0, 1, 0},           {4.5f, 0.15f, 0, 0, kO},
+                                 {4.6f, 0.2f, 0, 0, kO},  {4.7f, 0.2f, 0, 0, kO}, {4.8f, 0.22f, 0, 0, kO},
+                                 {6.5f, 0.18f, 0, 0},     {7, 0.15f, 0, kV},      {9, 0, kFieldRoad, 0},
+                                 {11, 0, kFieldRoad, 0}};
+  EXPECT_NEAR(reach(face, true), 11.0f, 0.3f);
+}
+
 TEST_F(FieldPause, TheBridgeKeepsItsLimits) {
-  // Three tufts in a row are more than the bridge crosses (kRoadWalkSkip).
-  std::vector<Return> tufts{{2, 0, 1, 0},          {4, 0, 1, 0},          {4.5f, 0.15f, 0, 0, kO},
-                            {4.8f, 0.15f, 0, 0, kO}, {5.1f, 0.15f, 0, 0, kO}, {6.5f, 0.18f, 0, 0},
-                            {7, 0.15f, 0, kV},     {9, 0, kFieldRoad, 0},  {11, 0, kFieldRoad, 0}};
-  EXPECT_LT(reach(tufts, true), 5.5f);
+  // Past the pause, three tufts in a row on the bridge are more than it crosses (kRoadWalkSkip).
+  std::vector<Return> tufts{{2, 0, 1, 0},          {4, 0, 1, 0},           {4.5f, 0.15f, 0, 0, kO},
+                            {6.5f, 0.18f, 0, 0},     {6.7f, 0.2f, 0, 0, kO}, {6.8f, 0.2f, 0, 0, kO},
+                            {6.9f, 0.2f, 0, 0, kO},  {7.2f, 0.15f, 0, kV},   {9, 0, kFieldRoad, 0},
+                            {11, 0, kFieldRoad, 0}};
+  EXPECT_LT(reach(tufts, true), 5.0f);
   // No grass between the tuft and the field: no verge.
   std::vector<Return> bare = verge_with_tuft(0.15f);
   bare[4].vegetation = 0;

@@ -47,8 +47,8 @@ constexpr LibraryThreshold kThresholds[] = {
     {"grass-edges", "rs-helios", 0.9942, 0.8862, 0.0117},  // measured 0.9993 / 0.8890 / 0.0168
     {"grass-edges", "c32-v4", 0.9930, 0.8529, 0.0109},  // measured 0.9979 / 0.8578 / 0.0160
     {"hill-down", "vlp16", 0.9899, 0.6545, 0.0739},  // measured 0.9949 / 0.6596 / 0.0789
-    {"hill-down", "hdl64e-s2", 0.9948, 0.7403, 0.4560},  // measured 0.9999 / 0.7454 / 0.4611
-    {"hill-down", "rs-helios", 0.9879, 0.6405, 0.1973},  // measured 0.9929 / 0.6455 / 0.2024
+    {"hill-down", "hdl64e-s2", 0.9948, 0.7416, 0.4560},  // measured 0.9999 / 0.7467 / 0.4611
+    {"hill-down", "rs-helios", 0.9879, 0.6532, 0.1973},  // measured 0.9929 / 0.6582 / 0.2024
     {"hill-down", "c32-v4", 0.9812, 0.6368, 0.5853},  // measured 0.9862 / 0.6419 / 0.5904
     {"hill-up", "vlp16", 0.9940, 0.7043, 0.6313},  // measured 0.9991 / 0.7094 / 0.6364
     {"hill-up", "hdl64e-s2", 0.9933, 0.7773, 0.0018},  // measured 0.9983 / 0.7824 / 0.0068
