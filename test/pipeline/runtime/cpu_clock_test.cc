@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/runtime/doorbell.h"
+#include "test/support/first_allowed_core.h"
 
 namespace drivable::pipeline::runtime {
 namespace {
@@ -67,12 +68,8 @@ TEST(CpuClock, AnotherThreadsWorkIsNotCounted) {
 // Two spinning threads pinned to the same core: the scheduler has to take turns between them (its slices are a
 // few ms), so each is switched out involuntarily within 150 ms.
 TEST(CpuClock, TwoSpinnersOnOneCorePreemptEachOther) {
-  cpu_set_t mine;
-  CPU_ZERO(&mine);
-  ASSERT_EQ(sched_getaffinity(0, sizeof(mine), &mine), 0);
-  int core = 0;
-  while (core < CPU_SETSIZE && !CPU_ISSET(core, &mine)) ++core;
-  ASSERT_LT(core, CPU_SETSIZE);
+  const int core = test::first_allowed_core();
+  ASSERT_GE(core, 0);
   std::atomic<int> pinned{0};
   std::atomic<bool> go{false};
   int64_t switches[2] = {-1, -1}, delays[2] = {-1, -1};

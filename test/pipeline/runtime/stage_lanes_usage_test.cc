@@ -16,6 +16,7 @@
 #include "pipeline/runtime/cpu_clock.h"
 #include "pipeline/runtime/doorbell.h"
 #include "pipeline/runtime/stage_lanes.h"
+#include "test/support/first_allowed_core.h"
 
 namespace drivable::pipeline::runtime {
 namespace {
@@ -124,12 +125,8 @@ TEST(LaneRunnerUsage, TooSmallASpanRunsUnmeasured) {
 // preempted, and the run's count (what the runtime calls a preempted scan) includes it although the perception
 // thread itself only waited.
 TEST(LaneRunnerUsage, TheLanesPreemptionCountsForTheRun) {
-  cpu_set_t mine;
-  CPU_ZERO(&mine);
-  ASSERT_EQ(sched_getaffinity(0, sizeof(mine), &mine), 0);
-  int core = 0;
-  while (core < CPU_SETSIZE && !CPU_ISSET(core, &mine)) ++core;
-  ASSERT_LT(core, CPU_SETSIZE);
+  const int core = test::first_allowed_core();
+  ASSERT_GE(core, 0);
   cpu_set_t one;
   CPU_ZERO(&one);
   CPU_SET(core, &one);

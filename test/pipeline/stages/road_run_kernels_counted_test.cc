@@ -13,22 +13,10 @@
 #include <random>
 
 #include "pipeline/stages/smoothness_angles.h"
+#include "test/support/gap_variance_reference.h"
 
 namespace drivable::pipeline {
 namespace {
-
-float one_pixel_variance(const AngleBatch::Plane& gaps, std::size_t lane, int n) {
-  if (n < 2) return std::numeric_limits<float>::infinity();
-  float sum = 0.0f;
-  for (int k = 0; k < n; ++k) sum += gaps[static_cast<std::size_t>(k)][lane];
-  const float mean = sum / static_cast<float>(n);
-  float acc = 0.0f;
-  for (int k = 0; k < n; ++k) {
-    const float d = gaps[static_cast<std::size_t>(k)][lane] - mean;
-    acc += d * d;
-  }
-  return acc / static_cast<float>(n);
-}
 
 TEST(RoadRunKernelsCounted, EveryKernelGivesTheOnePixelDeviation) {
   std::mt19937 rng(11);
@@ -51,8 +39,8 @@ TEST(RoadRunKernelsCounted, EveryKernelGivesTheOnePixelDeviation) {
     side_deviations_counted(batch, left, right, any);
     if (avx2_available()) side_deviations_counted_avx2(batch, left, right, avx2);
     for (std::size_t lane = 0; lane < static_cast<std::size_t>(kAngleLanes); ++lane) {
-      const float want = std::sqrt(std::min(one_pixel_variance(batch.left, lane, left[lane]),
-                                            one_pixel_variance(batch.right, lane, right[lane])));
+      const float want = std::sqrt(std::min(test::gap_variance(batch.left, lane, left[lane]),
+                                            test::gap_variance(batch.right, lane, right[lane])));
       ASSERT_EQ(std::bit_cast<uint32_t>(sse2[lane]), std::bit_cast<uint32_t>(want)) << "trial " << trial;
       ASSERT_EQ(std::bit_cast<uint32_t>(any[lane]), std::bit_cast<uint32_t>(want)) << "trial " << trial;
       if (avx2_available()) {

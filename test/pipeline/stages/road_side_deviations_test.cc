@@ -10,21 +10,10 @@
 #include <random>
 
 #include "pipeline/stages/smoothness_angles.h"
+#include "test/support/gap_variance_reference.h"
 
 namespace drivable::pipeline {
 namespace {
-
-float one_side(const AngleBatch::Plane& gaps, std::size_t lane, int n) {
-  if (n < 2) return std::numeric_limits<float>::infinity();
-  float sum = 0.0f;
-  for (int k = 0; k < n; ++k) sum += gaps[static_cast<std::size_t>(k)][lane];
-  const float mean = sum / static_cast<float>(n);
-  float acc = 0.0f;
-  for (int k = 0; k < n; ++k) {
-    acc += (gaps[static_cast<std::size_t>(k)][lane] - mean) * (gaps[static_cast<std::size_t>(k)][lane] - mean);
-  }
-  return acc / static_cast<float>(n);
-}
 
 uint32_t bits(float v) {
   uint32_t b = 0;
@@ -55,7 +44,7 @@ TEST(RoadSideDeviations, EightPixelsWithTheirOwnGapCountsMatchTheOnePixelDefinit
     AngleSums s_d{};
     side_deviations_counted(batch, left, right, s_d);
     for (std::size_t lane = 0; lane < static_cast<std::size_t>(kAngleLanes); ++lane) {
-      const float want = std::sqrt(std::min(one_side(batch.left, lane, left[lane]), one_side(batch.right, lane, right[lane])));
+      const float want = std::sqrt(std::min(test::gap_variance(batch.left, lane, left[lane]), test::gap_variance(batch.right, lane, right[lane])));
       ASSERT_EQ(bits(s_d[lane]), bits(want)) << "trial " << trial << " lane " << lane << ": " << left[lane] << " / "
                                              << right[lane] << " gaps, " << s_d[lane] << " vs " << want;
       (std::isinf(want) ? infinite : finite) += 1;
