@@ -273,7 +273,7 @@ RoadStage::RoadStage(const config::Config& config, const drivers::ImageGeometry&
   lut_.build(grid_, kAzimuthBins);
   const auto pixels = static_cast<std::size_t>(geometry.rows) * static_cast<std::size_t>(geometry.cols);
   s_dth_.assign(static_cast<std::size_t>(std::max(geometry.rows, 1)), 0.0f);
-  boundary_.assign(2 * static_cast<std::size_t>(kAzimuthBins), 0.0f);
+  boundary_.assign(5 * static_cast<std::size_t>(kAzimuthBins), 0.0f);  // road_area with E27
   stride_.assign(static_cast<std::size_t>(std::max(geometry.rows, 1)), 1);
   gaps_.assign(2 * static_cast<std::size_t>(geometry.cols), 0.0f);
   index_.assign(3 * static_cast<std::size_t>(geometry.cols), 0);

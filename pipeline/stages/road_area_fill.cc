@@ -58,7 +58,8 @@ CellBox reach_box(const GridShape& grid, std::span<const float> reach) noexcept 
 }
 
 void fill_within_reach(const GridShape& grid, const PolarLut& lut, std::span<const float> reach,
-                       std::span<uint8_t> area) noexcept {
+                       std::span<uint8_t> area, std::span<const float> hole_near,
+                       std::span<const float> hole_far) noexcept {
   const CellBox box = reach_box(grid, reach);
   uint8_t* out = area.data();
   const auto ucols = static_cast<std::size_t>(grid.cols);
@@ -73,9 +74,20 @@ void fill_within_reach(const GridShape& grid, const PolarLut& lut, std::span<con
   const uint16_t* bin = lut.bin.data();
   const float* within = reach.data();
   const auto c0 = static_cast<std::size_t>(box.col0), c1 = static_cast<std::size_t>(box.col1);
+  const bool holes = hole_near.size() == reach.size() && hole_far.size() == reach.size();
+  const float* near = hole_near.data();
+  const float* far = hole_far.data();
   for (std::size_t row0 = row_begin; row0 < row_end; row0 += ucols) {
     std::memset(out + row0, 0, c0);
-    for (std::size_t c = row0 + c0; c < row0 + c1; ++c) out[c] = distance[c] <= within[bin[c]] ? 1 : 0;
+    if (holes) {
+      for (std::size_t c = row0 + c0; c < row0 + c1; ++c) {
+        const float d = distance[c];
+        const std::size_t b = bin[c];
+        out[c] = d <= within[b] && !(d > near[b] && d < far[b]) ? 1 : 0;
+      }
+    } else {
+      for (std::size_t c = row0 + c0; c < row0 + c1; ++c) out[c] = distance[c] <= within[bin[c]] ? 1 : 0;
+    }
     std::memset(out + row0 + c1, 0, ucols - c1);
   }
 }

@@ -19,7 +19,10 @@ namespace drivable::pipeline {
 
 // area[c] = lut.distance_m[c] <= reach[lut.bin[c]] for every cell c of `grid` (lut built for grid with
 // reach.size() bins; area has grid.cells() entries), the same result as the test on every cell.
+// With hole_near and hole_far (reach.size() entries each; E27, road_labelling.h), a cell whose distance d lies in
+// its bin's hidden interval, hole_near[b] < d < hole_far[b], is 0 as well (an interval with far <= near is none).
 void fill_within_reach(const GridShape& grid, const PolarLut& lut, std::span<const float> reach,
-                       std::span<uint8_t> area) noexcept;
+                       std::span<uint8_t> area, std::span<const float> hole_near = {},
+                       std::span<const float> hole_far = {}) noexcept;
 
 }  // namespace drivable::pipeline

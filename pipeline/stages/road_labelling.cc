@@ -618,6 +618,15 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
   const std::span<float> blind = scratch.subspan(bins_u, bins_u);
   std::fill(boundary.begin(), boundary.end(), 0.0f);
   std::fill(blind.begin(), blind.end(), blind_radius_m);
+  // E27: per bin the farthest reach of the columns without a hidden interval, and the interval (near, far) that no
+  // column with one covers; far < 0 once two columns' intervals do not overlap (no hole in that bin).
+  const bool holes = scratch.size() >= 5 * bins_u;
+  const std::span<float> solid = holes ? scratch.subspan(2 * bins_u, bins_u) : std::span<float>();
+  const std::span<float> hole_near = holes ? scratch.subspan(3 * bins_u, bins_u) : std::span<float>();
+  const std::span<float> hole_far = holes ? scratch.subspan(4 * bins_u, bins_u) : std::span<float>();
+  std::fill(solid.begin(), solid.end(), 0.0f);
+  std::fill(hole_near.begin(), hole_near.end(), 0.0f);
+  std::fill(hole_far.begin(), hole_far.end(), 0.0f);
   for (int c = 0; c < cols; ++c) {
     float reach2 = 0.0f;
     std::size_t far = 0;
@@ -631,6 +640,7 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
     float last_x = 0.0f, last_y = 0.0f, last_z = 0.0f;
     std::size_t stop = kNoStop;     // the first return past the last road point, when the walk ended
     std::size_t pending = kNoStop;  // the first return skipped or paused over since the last road point
+    float col_near = 0.0f, col_far = 0.0f;  // E27: this column's hidden interval (none while col_far is 0)
     for (int r = 0; r < rows; ++r) {
       const std::size_t i = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
       if (!(points.range_m[i] > 0.0f)) continue;
@@ -689,8 +699,10 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
         // Only something standing (a kerb face is lower) hides road; the road past it is at the road's height.
         const bool ground_return = road[i] || (!point_label.empty() && point_label[i] == static_cast<uint8_t>(PointLabel::kGround));
         const float hidden = std::hypot(points.x[i] - last_x, points.y[i] - last_y);
+        // E27: one long pause per column, its hidden interval left out of the area.
+        const bool long_pause = holes && col_far == 0.0f && hidden > kOccludedGapM && hidden <= kOccludedHoleM;
         if (!ground_return || occluder_rise < kOccluderMinRiseM || std::abs(points.z[i] - last_z) > kMaxLinkStepM ||
-            hidden > kOccludedGapM) {
+            (hidden > kOccludedGapM && !long_pause)) {
           const int from = bridge ? low_pause_bridge_row(pending, r, occluder_rise) : -1;
           const int to =
               from < 0 ? -1 : field_bridge(points, road, point_label, *grade, c, cols, from, rows, last_x, last_y);
@@ -705,6 +717,15 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
           }
           stop = pending != kNoStop ? pending : i;
           break;
+        }
+        if (hidden > kOccludedGapM) {
+          const float last = std::hypot(last_x, last_y);
+          col_near = last;
+          if (pending != kNoStop) {  // E15's edge: half way to the occluder's foot
+            const float foot = std::hypot(points.x[pending], points.y[pending]);
+            if (foot > last) col_near = std::min(0.5f * (last + foot), last + kRoadEdgeMaxGapM);
+          }
+          col_far = std::hypot(points.x[i], points.y[i]);
         }
         behind_obstacle = false;
         occluder_rise = 0.0f;
@@ -766,7 +787,20 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
     }
     const auto b = static_cast<std::size_t>(azimuth_bin(points.y[far], points.x[far], lut.bins));
     boundary[b] = std::max(boundary[b], reach);
+    if (!holes) continue;
+    if (col_far == 0.0f) {
+      solid[b] = std::max(solid[b], reach);
+    } else if (hole_far[b] == 0.0f) {
+      hole_near[b] = col_near;
+      hole_far[b] = col_far;
+    } else if (hole_far[b] > 0.0f) {
+      hole_near[b] = std::max(hole_near[b], col_near);
+      hole_far[b] = std::min(hole_far[b], col_far);
+      if (hole_far[b] <= hole_near[b]) hole_far[b] = -1.0f;
+    }
   }
+  // E27: what a column without an interval reaches, and the blind circle, is seen.
+  for (std::size_t b = 0; b < solid.size(); ++b) hole_near[b] = std::max({hole_near[b], solid[b], blind[b]});
   // "Connected end to end": a short run of empty bins takes the nearer of the two bins that enclose it.
   const int bins = lut.bins;
   for (int b = 0; b < bins; ++b) {
@@ -784,7 +818,7 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
   // d <= blind or d <= boundary is d <= max of the two: one table per bin, one compare per cell.
   for (std::size_t b = 0; b < bins_u; ++b) blind[b] = std::max(blind[b], boundary[b]);
   if (lut_grid != nullptr && lut_grid->cells() == area.size()) {
-    fill_within_reach(*lut_grid, lut, blind, area);
+    fill_within_reach(*lut_grid, lut, blind, area, hole_near, hole_far);
     return seeds;
   }
   const std::size_t cells = area.size();
@@ -792,7 +826,11 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
   const auto* bin = lut.bin.data();
   const float* reach = blind.data();
   uint8_t* out = area.data();
-  for (std::size_t c = 0; c < cells; ++c) out[c] = distance[c] <= reach[bin[c]] ? 1 : 0;
+  for (std::size_t c = 0; c < cells; ++c) {
+    const float d = distance[c];
+    const std::size_t b = bin[c];
+    out[c] = d <= reach[b] && !(holes && d > hole_near[b] && d < hole_far[b]) ? 1 : 0;
+  }
   return seeds;
 }
 

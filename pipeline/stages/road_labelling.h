@@ -93,6 +93,11 @@ void mark_ring_ramps(const PointsView& points, int rows, int cols, std::span<uin
 // face is lower, a ditch's wall lies below and ends the walk); the first return past them goes on with the walk if
 // it is road or ground within kMaxLinkStepM of the last road point's height, else the walk ends there. The cells
 // the obstacle covers stay out of the output through the obstacle layer and M3.
+// Extension E27 (docs/perception.md): with `scratch` of 5 * lut.bins entries, the first pause of a column that hides
+// more than kOccludedGapM (a parked car's shadow) resumes the walk too, up to kOccludedHoleM past the last road point,
+// and the hidden interval, from the road's edge before the occluder (E15's half way) to the return that resumed the
+// walk, is left out of the area: per bin the interval that no column of the bin covers (the columns' intervals
+// intersected, less the reach of the bin's columns without one). A second long pause ends the walk.
 // Extension E20 (docs/perception.md): with grade->vegetation_cell given, short vegetation is driven over: a vegetation
 // return extends the reach (after a road point, or as the first return of its column when the first
 // kVegetationStartReturns are: the verge beside the blind circle), and from then on the walk goes on over ground points at a drivable grade as in E12 but off the corridor
@@ -125,6 +130,7 @@ inline constexpr float kFieldBridgeM = 15.0f;  // E21: the longest bridge to a f
 inline constexpr int kRoadGapBins = 3;
 inline constexpr float kRoadEdgeMaxGapM = 2.0f;  // E15: the reach grows by at most this towards the stopping return
 inline constexpr float kOccludedGapM = 10.0f;       // E14: the road resumes at most this far past the last road point
+inline constexpr float kOccludedHoleM = 40.0f;      // E27: or this far, with the hidden interval left out of the area
 inline constexpr float kOccluderMinRiseM = 0.25f;  // E14: an occluder stands this far above the road (a kerb does not)
 inline constexpr int kRoadWalkSkip = 2;
 inline constexpr float kVegetationEdgeM = 1.5f;   // E20: a verge's face and first tufts span at most this

@@ -63,6 +63,34 @@ TEST(RoadAreaFill, EqualsThePerCellTestOnRandomReachTables) {
   EXPECT_GT(cells_set, 0);  // the tables did reach cells
 }
 
+TEST(RoadAreaFill, CellsInTheirBinsHiddenIntervalAreLeftOut) {
+  // E27: per bin an interval (near, far) of distances that is not filled; far <= near is no interval.
+  const GridShape g{120, 90, 0.2f, 60, 45};
+  PolarLut lut;
+  lut.build(g, 72);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> metres(0.0f, 12.0f);
+  int left_out = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const std::vector<float> reach = random_reach(lut, rng, 12.0f);
+    std::vector<float> near(72), far(72);
+    for (std::size_t b = 0; b < 72; ++b) {
+      near[b] = metres(rng);
+      far[b] = b % 5 == 0 ? -1.0f : metres(rng);  // some none, some empty (far <= near)
+    }
+    std::vector<uint8_t> area(g.cells(), 7);
+    fill_within_reach(g, lut, reach, area, near, far);
+    std::vector<uint8_t> expected = every_cell(lut, reach);
+    for (std::size_t c = 0; c < expected.size(); ++c) {
+      const float d = lut.distance_m[c];
+      const std::size_t b = lut.bin[c];
+      if (expected[c] && d > near[b] && d < far[b]) expected[c] = 0, ++left_out;
+    }
+    ASSERT_EQ(area, expected) << "trial " << trial;
+  }
+  EXPECT_GT(left_out, 0);
+}
+
 TEST(RoadAreaFill, NonFiniteOrNegativeReachGivesThePerCellResult) {
   const GridShape g{50, 60, 0.2f, 25, 30};
   PolarLut lut;
