@@ -392,20 +392,59 @@ int32_t strongest_anchor(std::span<const uint8_t> candidate, std::span<const int
 
 }  // namespace
 
+namespace {
+
+uint8_t ring_ramp_value(const float* range, const float* z, std::size_t i) noexcept {
+  const std::size_t a = i - kRampHalfSpan, e = i + kRampHalfSpan;
+  const bool both = range[a] > 0.0f && range[e] > 0.0f;
+  if (!both || std::fabs(z[e] - z[a]) <= kRampRiseM) return 0;
+  return range[i] < kRampBothWaysRangeM ? kRampBothWays : kRampBelowOnly;
+}
+
+#if defined(__SSE2__)
+// The masks of ring_ramp_value for the four pixels from i: ramp (all ones where the value is not 0) and near.
+struct RampMasks {
+  __m128i ramp, near;
+};
+inline RampMasks ring_ramp_masks4(const float* range, const float* z, std::size_t i) noexcept {
+  const __m128 zero = _mm_setzero_ps();
+  const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+  const __m128 ra = _mm_loadu_ps(range + i - kRampHalfSpan), re = _mm_loadu_ps(range + i + kRampHalfSpan);
+  const __m128 both = _mm_and_ps(_mm_cmpgt_ps(ra, zero), _mm_cmpgt_ps(re, zero));
+  const __m128 rise = _mm_and_ps(_mm_sub_ps(_mm_loadu_ps(z + i + kRampHalfSpan), _mm_loadu_ps(z + i - kRampHalfSpan)),
+                                 abs_mask);
+  // Not (|rise| <= kRampRiseM): a NaN height difference is a ramp, as in the scalar test.
+  const __m128 ramp = _mm_and_ps(both, _mm_cmpnle_ps(rise, _mm_set1_ps(kRampRiseM)));
+  const __m128 near = _mm_cmplt_ps(_mm_loadu_ps(range + i), _mm_set1_ps(kRampBothWaysRangeM));
+  return {_mm_castps_si128(ramp), _mm_castps_si128(near)};
+}
+#endif
+
+}  // namespace
+
 void mark_ring_ramps(const PointsView& points, int rows, int cols, std::span<uint8_t> ramp) noexcept {
+  static_assert(kRampBelowOnly == 1 && kRampBothWays == 2, "the vector path computes 1 + near");
   const auto ucols = static_cast<std::size_t>(std::max(cols, 0));
+  const float* range = points.range_m.data();
+  const float* z = points.z.data();
   for (int r = 0; r < rows; ++r) {
     const std::size_t row0 = static_cast<std::size_t>(r) * ucols;
     std::fill_n(ramp.begin() + static_cast<std::ptrdiff_t>(row0), ucols, uint8_t{0});
-    for (std::size_t c = kRampHalfSpan; c + kRampHalfSpan < ucols; ++c) {
-      const std::size_t a = row0 + c - kRampHalfSpan, e = row0 + c + kRampHalfSpan;
-      const bool both = points.range_m[a] > 0.0f && points.range_m[e] > 0.0f;
-      if (!both || std::fabs(points.z[e] - points.z[a]) <= kRampRiseM) {
-        ramp[row0 + c] = 0;
-      } else {
-        ramp[row0 + c] = points.range_m[row0 + c] < kRampBothWaysRangeM ? kRampBothWays : kRampBelowOnly;
-      }
+    std::size_t c = kRampHalfSpan;
+#if defined(__SSE2__)
+    // Sixteen pixels at a time: the masks of four groups of four packed to bytes; value = ramp & (1 - near), where
+    // near is -1 or 0: 2 near the sensor, 1 beyond.
+    for (; c + 16 + kRampHalfSpan <= ucols; c += 16) {
+      const std::size_t i = row0 + c;
+      const RampMasks m0 = ring_ramp_masks4(range, z, i), m1 = ring_ramp_masks4(range, z, i + 4);
+      const RampMasks m2 = ring_ramp_masks4(range, z, i + 8), m3 = ring_ramp_masks4(range, z, i + 12);
+      const __m128i ramp8 = _mm_packs_epi16(_mm_packs_epi32(m0.ramp, m1.ramp), _mm_packs_epi32(m2.ramp, m3.ramp));
+      const __m128i near8 = _mm_packs_epi16(_mm_packs_epi32(m0.near, m1.near), _mm_packs_epi32(m2.near, m3.near));
+      const __m128i value = _mm_and_si128(ramp8, _mm_sub_epi8(_mm_set1_epi8(1), near8));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(ramp.data() + i), value);
     }
+#endif
+    for (; c + kRampHalfSpan < ucols; ++c) ramp[row0 + c] = ring_ramp_value(range, z, row0 + c);
   }
 }
 

@@ -1,7 +1,10 @@
 // E23 (docs/perception.md): a ring that climbs a kerb face no longer joins the sidewalk to the road below it.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdint>
+#include <limits>
+#include <random>
 #include <vector>
 
 #include "pipeline/stages/road_labelling.h"
@@ -102,6 +105,44 @@ TEST(RingRamps, FarOutTheFootOfAFaceKeepsItsLinkFromTheRingBelow) {
   keep_large_components(m.candidate, m.view(), kMaxLinkStepM, 2, 80, 10, ComponentAnchor{}, parent, size, road, ramp);
   EXPECT_EQ(road[80 + 45], 1);
   EXPECT_EQ(road[80 + 60], 1);
+}
+
+TEST(RingRamps, EveryPixelAsTheHeadersRuleOnRandomRings) {
+  // The rule of road_labelling.h, pixel by pixel, against mark_ring_ramps (whose rows run sixteen pixels at a time)
+  // on rows of every length around the block size, with missing returns, NaN heights and ranges at the 20 m border.
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<float> rise(-0.05f, 0.05f), range(0.0f, 2.0f * kRampBothWaysRangeM);
+  std::uniform_int_distribution<int> kind(0, 19);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  int marked = 0;
+  for (const int cols : {1, 4, 5, 16, 19, 20, 21, 35, 36, 37, 100, 2048}) {
+    const int rows = 3;
+    const auto n = static_cast<std::size_t>(rows * cols);
+    std::vector<float> x(n, 0.0f), y(n, 0.0f), z(n), r(n);
+    float height = 0.0f;  // a ring that wanders up and down by up to 5 cm per column
+    for (std::size_t i = 0; i < n; ++i) {
+      const int k = kind(rng);
+      height += rise(rng);
+      z[i] = k == 0 ? nan : height;
+      r[i] = k == 2 ? 0.0f : k == 3 ? -1.0f : k == 4 ? kRampBothWaysRangeM : k == 5 ? nan : range(rng);
+    }
+    std::vector<uint8_t> ramp(n, 9);
+    mark_ring_ramps(PointsView{x, y, z, r}, rows, cols, ramp);
+    for (int row = 0; row < rows; ++row) {
+      for (int c = 0; c < cols; ++c) {
+        const auto i = static_cast<std::size_t>(row * cols + c);
+        uint8_t expected = 0;
+        if (c >= static_cast<int>(kRampHalfSpan) && c + static_cast<int>(kRampHalfSpan) < cols) {
+          const std::size_t a = i - kRampHalfSpan, e = i + kRampHalfSpan;
+          if (r[a] > 0.0f && r[e] > 0.0f && !(std::fabs(z[e] - z[a]) <= kRampRiseM))
+            expected = r[i] < kRampBothWaysRangeM ? kRampBothWays : kRampBelowOnly;
+        }
+        ASSERT_EQ(ramp[i], expected) << cols << " columns, row " << row << ", column " << c;
+        marked += expected != 0 ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GT(marked, 100);
 }
 
 }  // namespace
