@@ -644,6 +644,20 @@ bool short_vegetation_run(const PointsView& points, const RoadGradeWalk& walk, i
   return seen == count;
 }
 
+// E30: whether the return at pixel `from` is the foot of a standing face: it, or a later return of its column within
+// kFaceDepthM of its horizontal distance (the same vertical face), stands at least kOccluderMinRiseM above `road_z`.
+bool standing_face_at(const PointsView& points, std::size_t from, int cols, int rows, float road_z) noexcept {
+  const auto ucols = static_cast<std::size_t>(cols);
+  const std::size_t end = static_cast<std::size_t>(rows) * ucols;
+  const float d = std::hypot(points.x[from], points.y[from]);
+  for (std::size_t j = from; j < end; j += ucols) {
+    if (!(points.range_m[j] > 0.0f)) continue;
+    if (std::abs(std::hypot(points.x[j], points.y[j]) - d) > kFaceDepthM) continue;
+    if (points.z[j] - road_z >= kOccluderMinRiseM) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 int road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
@@ -760,9 +774,11 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
         if (hidden > kOccludedGapM) {
           const float last = std::hypot(last_x, last_y);
           col_near = last;
-          if (pending != kNoStop) {  // E15's edge: half way to the occluder's foot
+          if (pending != kNoStop) {  // the road's edge before the occluder, as where a walk ends there (E15, E30)
             const float foot = std::hypot(points.x[pending], points.y[pending]);
-            if (foot > last) col_near = std::min(0.5f * (last + foot), last + kRoadEdgeMaxGapM);
+            const bool face = point_label[pending] == static_cast<uint8_t>(PointLabel::kObstacle) &&
+                              standing_face_at(points, pending, cols, rows, last_z);
+            if (foot > last) col_near = std::min(face ? foot : 0.5f * (last + foot), last + kRoadEdgeMaxGapM);
           }
           col_far = std::hypot(points.x[i], points.y[i]);
         }
@@ -817,12 +833,19 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
       }
     }
     if (reach2 <= 0.0f) continue;
+    // E30: a walk paused at a standing face until its column ended stops there as well.
+    if (stop == kNoStop && behind_obstacle && pending != kNoStop && standing_face_at(points, pending, cols, rows, last_z))
+      stop = pending;
+    const bool face = stop != kNoStop && !point_label.empty() &&
+                      point_label[stop] == static_cast<uint8_t>(PointLabel::kObstacle) &&
+                      standing_face_at(points, stop, cols, rows, last_z);
     float reach = std::sqrt(reach2);
     if (stop != kNoStop) {
       // E15: the road's edge (a kerb, an obstacle's foot) lies between the last road point and the return that
-      // ended the walk; half way is the estimate with the least error either way.
+      // ended the walk; half way is the estimate with the least error either way. E30: at a standing face the
+      // return's own distance is the foot.
       const float d_stop = std::hypot(points.x[stop], points.y[stop]);
-      if (d_stop > reach) reach = std::min(0.5f * (reach + d_stop), reach + kRoadEdgeMaxGapM);
+      if (d_stop > reach) reach = std::min(face ? d_stop : 0.5f * (reach + d_stop), reach + kRoadEdgeMaxGapM);
     }
     const auto b = static_cast<std::size_t>(azimuth_bin(points.y[far], points.x[far], lut.bins));
     boundary[b] = std::max(boundary[b], reach);

@@ -95,9 +95,14 @@ void mark_ring_ramps(const PointsView& points, int rows, int cols, std::span<uin
 // the obstacle covers stay out of the output through the obstacle layer and M3.
 // Extension E27 (docs/perception.md): with `scratch` of 5 * lut.bins entries, the first pause of a column that hides
 // more than kOccludedGapM (a parked car's shadow) resumes the walk too, up to kOccludedHoleM past the last road point,
-// and the hidden interval, from the road's edge before the occluder (E15's half way) to the return that resumed the
+// and the hidden interval, from the road's edge before the occluder (as E15 and E30 put it) to the return that resumed the
 // walk, is left out of the area: per bin the interval that no column of the bin covers (the columns' intervals
 // intersected, less the reach of the bin's columns without one). A second long pause ends the walk.
+// Extension E30 (docs/perception.md): with `point_label` given, where the walk ends at a standing face (the return
+// that ended it is an obstacle return, and it or a later return of the column within kFaceDepthM of its horizontal
+// distance stands kOccluderMinRiseM above the last road point: a wall, a car's side, a pallet), the reach is the
+// face's distance (its foot), at most kRoadEdgeMaxGapM past the last road point, instead of E15's half way; a walk
+// paused at such a face until its column ends stops there too (before, it ended at the last road point).
 // Extension E20 (docs/perception.md): with grade->vegetation_cell given, short vegetation is driven over: a vegetation
 // return extends the reach (after a road point, or as the first return of its column when the first
 // kVegetationStartReturns are: the verge beside the blind circle), and from then on the walk goes on over ground points at a drivable grade as in E12 but off the corridor
@@ -131,6 +136,7 @@ inline constexpr int kRoadGapBins = 3;
 inline constexpr float kRoadEdgeMaxGapM = 2.0f;  // E15: the reach grows by at most this towards the stopping return
 inline constexpr float kOccludedGapM = 10.0f;       // E14: the road resumes at most this far past the last road point
 inline constexpr float kOccludedHoleM = 40.0f;      // E27: or this far, with the hidden interval left out of the area
+inline constexpr float kFaceDepthM = 0.3f;          // E30: returns of one vertical face lie this close in distance
 inline constexpr float kOccluderMinRiseM = 0.25f;  // E14: an occluder stands this far above the road (a kerb does not)
 inline constexpr int kRoadWalkSkip = 2;
 inline constexpr float kVegetationEdgeM = 1.5f;   // E20: a verge's face and first tufts span at most this

@@ -22,8 +22,8 @@ class DrivabledMountReport : public ::testing::Test {
   void SetUp() override {
     const ProcessResult sim = run_process({binary("tools", "drivable-sim"), "--scene",
                                            (source_dir() / "test" / "scenes" / "open-area.yaml").string(), "--sensor",
-                                           "vlp16", "--frames", "13", "--out", dir_.path().string()},
-                                          60s);
+                                           "vlp16", "--frames", "13", "--out", dir_.path().string(), "--no-grid"},
+                                          120s);  // the capture only: the truth grids took two thirds of the time
     ASSERT_EQ(sim.exit_code, 0) << sim.err;
   }
   ProcessResult replay(const std::vector<std::string>& extra) {

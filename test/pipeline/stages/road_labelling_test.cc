@@ -357,7 +357,8 @@ TEST(RoadLabelling, RoadAreaGoesOnPastAStandingObstacleToRoadAtTheRoadsHeight) {
   // Column 0: a car (obstacle returns 1.0 and 1.2 m up), road beyond at z = 0 -> reach 10 m.
   // Column 1: a kerb face (0.12 m up, lower than kOccluderMinRiseM), road beyond -> reach 2 m.
   // Column 2: a ditch's wall (0.5 m down), road beyond -> reach 2 m.
-  // Column 3: a car, but the ground beyond is 0.3 m higher (another level) -> reach 2 m.
+  // Column 3: a car, but the ground beyond is 0.3 m higher (another level) -> the walk ends at the car's side, and
+  // the area reaches it (E30, a standing face), 4 m.
   Cloud c;
   const float obstacle_z[4] = {1.0f, 0.12f, -0.5f, 1.0f};
   int row = 0;
@@ -383,13 +384,20 @@ TEST(RoadLabelling, RoadAreaGoesOnPastAStandingObstacleToRoadAtTheRoadsHeight) {
                                    kG, kG, kG, kG};
   FourColumnArea a;
   a.walk(c, road, label);
-  a.expect_only_column_0_went_on();
+  EXPECT_EQ(a.at(0, 9.8f), 1);
+  for (int k = 1; k < 3; ++k) {
+    EXPECT_EQ(a.at(k, 1.8f), 1) << k;
+    EXPECT_EQ(a.at(k, 3.3f), 0) << k;  // half way to the stopping return at 4 m (E15)
+  }
+  EXPECT_EQ(a.at(3, 3.7f), 1);
+  EXPECT_EQ(a.at(3, 4.3f), 0);
 }
 
 TEST(RoadLabelling, RoadAreaResumesPastAnOccluderOnlyWithinKOccludedGapM) {
   // E14's gap. One column straight ahead: road at 2 m, a box (obstacle returns 1.0 and 1.1 m up) at 4 and 4.5 m,
   // then road again and road 1 m further. Within kOccludedGapM of the last road point the walk resumes; further on
-  // it stops at the box (and the area goes half way to it, E15). E26 (docs/perception.md) tried 40 m.
+  // it stops at the box (and the area reaches the box's face, E30). E26 (docs/perception.md) tried 40 m; E27 goes
+  // on past the box with the hidden interval left out, which needs a larger scratch than this test's.
   const GridShape g{400, 60, 0.2f, 10, 30};
   PolarLut lut;
   lut.build(g, 36);
@@ -408,7 +416,7 @@ TEST(RoadLabelling, RoadAreaResumesPastAnOccluderOnlyWithinKOccludedGapM) {
     return far;
   };
   EXPECT_NEAR(reach(2.0f + kOccludedGapM - 1.0f), 2.0f + kOccludedGapM, 0.25f);
-  EXPECT_NEAR(reach(2.0f + kOccludedGapM + 1.0f), 3.0f, 0.25f);
+  EXPECT_NEAR(reach(2.0f + kOccludedGapM + 1.0f), 4.0f, 0.25f);
 }
 
 TEST(RoadLabelling, RoadAreaGoesOnUpAGradeInTheCorridorUntilAStep) {

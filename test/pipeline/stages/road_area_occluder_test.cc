@@ -1,5 +1,6 @@
-// E27 (road_labelling.h, road_area): a walk that resumes past an occluder more than kOccludedGapM on leaves the
-// hidden interval out of the road area, per bin the part that no column of the bin covers.
+// What something standing does to the road area (road_labelling.h, road_area). E27: a walk that resumes past an
+// occluder more than kOccludedGapM on leaves the hidden interval out of the area, per bin the part that no column of
+// the bin covers. E30: a walk that ends at a standing face reaches the face's foot.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -23,6 +24,7 @@ struct Return {
 };
 Return road_at(float d) { return {d, 0.0f, 1, kG}; }
 Return box_at(float d) { return {d, 1.0f, 0, kO}; }
+Return obstacle_at(float d, float z) { return {d, z, 0, kO}; }
 
 // Columns of the same length laid out as a range map (row-major), each along its azimuth in degrees.
 struct Scene {
@@ -70,8 +72,8 @@ TEST(RoadOccludedHole, TheRoadPastALongShadowCountsAndTheShadowDoesNot) {
   s.run(5);
   // Cell centres lie within 0.15 m of the distances sampled.
   EXPECT_EQ(s.at(2.5f), 1);
-  EXPECT_EQ(s.at(2.75f), 1);  // E15's edge: half way to the box's foot, 3 m
-  EXPECT_EQ(s.at(3.3f), 0);   // the hidden interval starts there
+  EXPECT_EQ(s.at(3.7f), 1);   // the road's edge: the box's foot, 4 m (its face, E30)
+  EXPECT_EQ(s.at(4.3f), 0);   // the hidden interval starts there
   EXPECT_EQ(s.at(12.0f), 0);  // the box's shadow
   EXPECT_EQ(s.at(19.7f), 0);
   EXPECT_EQ(s.at(20.3f), 1);  // the road seen past the box
@@ -82,8 +84,8 @@ TEST(RoadOccludedHole, TheRoadPastALongShadowCountsAndTheShadowDoesNot) {
 TEST(RoadOccludedHole, WithoutTheScratchForIntervalsTheWalkEndsAtTheOccluder) {
   Scene s = one_column({road_at(2.0f), box_at(4.0f), box_at(4.5f), road_at(20.0f), road_at(21.0f)});
   s.run(2);
-  EXPECT_EQ(s.at(2.75f), 1);
-  EXPECT_EQ(s.at(3.3f), 0);
+  EXPECT_EQ(s.at(3.7f), 1);
+  EXPECT_EQ(s.at(4.3f), 0);
   EXPECT_EQ(s.at(20.5f), 0);
 }
 
@@ -91,19 +93,19 @@ TEST(RoadOccludedHole, NoFartherThanKOccludedHoleM) {
   const float resume = 2.0f + kOccludedHoleM + 1.0f;
   Scene s = one_column({road_at(2.0f), box_at(4.0f), box_at(4.5f), road_at(resume), road_at(resume + 1.0f)});
   s.run(5);
-  EXPECT_EQ(s.at(2.75f), 1);
-  EXPECT_EQ(s.at(3.3f), 0);
+  EXPECT_EQ(s.at(3.7f), 1);
+  EXPECT_EQ(s.at(4.3f), 0);
   EXPECT_EQ(s.at(resume + 0.5f), 0);
 }
 
 TEST(RoadOccludedHole, ASecondLongPauseEndsTheWalk) {
-  // Past the first box (hidden 4 -> 20 m) a second at 23 m hides the road to 40 m: the walk ends at the second box,
-  // half way from 21 m, at 22 m.
+  // Past the first box (hidden 4 -> 20 m) a second at 23 m hides the road to 40 m: the walk ends at the second box's
+  // face, 23 m (E30).
   Scene s = one_column({road_at(2.0f), box_at(4.0f), road_at(20.0f), road_at(21.0f), box_at(23.0f), road_at(40.0f)});
   s.run(5);
   EXPECT_EQ(s.at(20.5f), 1);
-  EXPECT_EQ(s.at(21.8f), 1);
-  EXPECT_EQ(s.at(22.3f), 0);
+  EXPECT_EQ(s.at(22.7f), 1);
+  EXPECT_EQ(s.at(23.3f), 0);
   EXPECT_EQ(s.at(40.0f), 0);
 }
 
@@ -116,7 +118,7 @@ TEST(RoadOccludedHole, AShortPauseStillClaimsItsGapAsE14Does) {
 }
 
 TEST(RoadOccludedHole, AColumnWithoutAnIntervalCoversItsPartOfTheBinsInterval) {
-  // Column A: road to 2 m, box at 4 m, road at 20-21 m (interval from 3 m). Column B in the same bin: road to 8 m,
+  // Column A: road to 2 m, box at 4 m, road at 20-21 m (interval from 4 m). Column B in the same bin: road to 8 m,
   // then a kerb (ground, not road, 0.2 m up) at 9 m. The bin's interval starts at B's reach, 8.5 m.
   const Return kerb{9.0f, 0.2f, 0, kG};
   Scene s = two_columns({road_at(2.0f), box_at(4.0f), road_at(20.0f), road_at(21.0f)},
@@ -129,7 +131,7 @@ TEST(RoadOccludedHole, AColumnWithoutAnIntervalCoversItsPartOfTheBinsInterval) {
 }
 
 TEST(RoadOccludedHole, TwoColumnsIntervalsIntersect) {
-  // A hides 3 -> 20 m, B hides 3 -> 14 m and sees road from 14 to 25 m: the bin's interval is 3 -> 14 m.
+  // A hides 4 -> 20 m, B hides 4 -> 14 m and sees road from 14 to 25 m: the bin's interval is 4 -> 14 m.
   Scene s = two_columns({road_at(2.0f), box_at(4.0f), road_at(20.0f), road_at(21.0f)},
                         {road_at(2.0f), box_at(4.0f), road_at(14.0f), road_at(25.0f)});
   s.run(5);
@@ -140,14 +142,60 @@ TEST(RoadOccludedHole, TwoColumnsIntervalsIntersect) {
 }
 
 TEST(RoadOccludedHole, IntervalsThatDoNotOverlapLeaveNoHole) {
-  // A hides 3 -> 14 m. B sees road at 2 and 14 m, then a box at 15 m hides 14.5 -> 30 m. B's interval starts past
-  // the end of A's: nothing is hidden from both, and the bin keeps no interval.
+  // A hides 4 -> 14 m. B sees road at 2 and 14 m, then a box at 15 m hides 15 -> 30 m. B's interval starts past the
+  // end of A's: nothing is hidden from both, and the bin keeps no interval.
   Scene s = two_columns({road_at(2.0f), box_at(4.0f), road_at(14.0f), road_at(30.0f)},
                         {road_at(2.0f), road_at(14.0f), box_at(15.0f), road_at(30.0f)});
   s.run(5);
   EXPECT_EQ(s.at(10.0f), 1);
   EXPECT_EQ(s.at(20.0f), 1);
   EXPECT_EQ(s.at(29.5f), 1);
+}
+
+TEST(RoadFaceFoot, AWalkThatEndsAtAWallReachesItsFoot) {
+  // Road at 2, 4 and 6 m, a wall at 7.5 m (returns 0.3, 1 and 2 m up), nothing past it. Before E30 the column ended
+  // paused and the area at the last road point, 6 m.
+  Scene s = one_column({road_at(2.0f), road_at(4.0f), road_at(6.0f), obstacle_at(7.5f, 0.3f), obstacle_at(7.5f, 1.0f),
+                        obstacle_at(7.5f, 2.0f)});
+  s.run(5);
+  EXPECT_EQ(s.at(7.2f), 1);
+  EXPECT_EQ(s.at(7.8f), 0);
+}
+
+TEST(RoadFaceFoot, NoFartherThanKRoadEdgeMaxGapMPastTheLastRoadPoint) {
+  Scene s = one_column({road_at(2.0f), road_at(4.0f), road_at(6.0f), obstacle_at(9.0f, 0.5f), obstacle_at(9.0f, 1.5f)});
+  s.run(5);
+  EXPECT_EQ(s.at(6.0f + kRoadEdgeMaxGapM - 0.3f), 1);
+  EXPECT_EQ(s.at(6.0f + kRoadEdgeMaxGapM + 0.3f), 0);
+}
+
+TEST(RoadFaceFoot, ALowReturnWithTheFaceJustBehindItIsTheFoot) {
+  // The first return past the road is 0.1 m up (the wall's foot, labelled obstacle); the face above it lies within
+  // kFaceDepthM.
+  Scene s = one_column({road_at(2.0f), road_at(4.0f), road_at(6.0f), obstacle_at(7.5f, 0.1f),
+                        obstacle_at(7.5f + 0.5f * kFaceDepthM, 0.8f)});
+  s.run(5);
+  EXPECT_EQ(s.at(7.2f), 1);
+}
+
+TEST(RoadFaceFoot, AKerbAndTheSidewalkBeyondItAreNoFace) {
+  // A kerb face (0.1 m) at 7.5 m and the sidewalk top (0.15 m) at 8 m, both obstacle returns, and a wall 2 m behind
+  // them: nothing standing within kFaceDepthM of the kerb, so the area ends at the last road point as before.
+  Scene s = one_column({road_at(2.0f), road_at(4.0f), road_at(6.0f), obstacle_at(7.5f, 0.1f), obstacle_at(8.0f, 0.15f),
+                        obstacle_at(9.5f, 1.0f)});
+  s.run(5);
+  EXPECT_EQ(s.at(5.8f), 1);
+  EXPECT_EQ(s.at(6.4f), 0);
+}
+
+TEST(RoadFaceFoot, AStopAtACarsSideIsItsDistanceNotHalfWay) {
+  // A car's side at 7.5 m (0.5 and 1 m up), ground seen 14 m past the last road point: too far for E14 (and no
+  // scratch for E27's interval), so the walk ends at the car. E15 gave half way, 6.75 m; the face gives 7.5 m.
+  Scene s = one_column({road_at(2.0f), road_at(4.0f), road_at(6.0f), obstacle_at(7.5f, 0.5f), obstacle_at(7.5f, 1.0f),
+                        road_at(20.0f)});
+  s.run(2);
+  EXPECT_EQ(s.at(7.2f), 1);
+  EXPECT_EQ(s.at(7.8f), 0);
 }
 
 }  // namespace
