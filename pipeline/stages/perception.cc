@@ -327,6 +327,7 @@ void RoadStage::process(Frame& frame) noexcept {
   RoadGradeWalk grade_walk{grid_, b.step_cell, b.obstacle_cell, kRoadMaxGrade, 2.5f,
                            vegetation ? std::span<const uint8_t>(b.vegetation_cell) : std::span<const uint8_t>()};
   if (vegetation) grade_walk.field_seeds = field_seeds_;
+  grade_walk.cell_min_z = b.cell_min_z;
   const int seeds = road_area(points, head(std::as_const(b.road_pixel), pixels_of(frame)), rows, cols, lut_, blind,
                               boundary_, b.road_area, road_labels_, &grade_walk, &grid_);
   // E21: the field beyond a verge that some walk crossed becomes road for every column that sees it.

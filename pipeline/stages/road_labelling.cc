@@ -515,6 +515,55 @@ int adopt_field_components(std::span<const uint8_t> candidate, std::span<const i
 }
 
 namespace {
+int profile_bin(float x) noexcept {
+  const float b = std::floor(x / kGradeProfileBinM) + static_cast<float>(kGradeProfileBins / 2);
+  return b >= 0.0f && b < static_cast<float>(kGradeProfileBins) ? static_cast<int>(b) : -1;
+}
+}  // namespace
+
+void GradeProfile::build(const PointsView& points, std::span<const uint8_t> point_label, float half_width_m) noexcept {
+  known.fill(0);
+  const std::size_t n = std::min(points.size(), point_label.size());
+  const auto ground = static_cast<uint8_t>(PointLabel::kGround);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (point_label[i] != ground || !(points.range_m[i] > 0.0f) || !(std::abs(points.y[i]) <= half_width_m))
+      continue;
+    const int b = profile_bin(points.x[i]);
+    if (b < 0) continue;
+    const auto ub = static_cast<std::size_t>(b);
+    if (!known[ub] || points.z[i] < z[ub]) {
+      known[ub] = 1;
+      x[ub] = points.x[i];
+      z[ub] = points.z[i];
+    }
+  }
+}
+
+bool GradeProfile::height_at(float qx, float& qz) const noexcept {
+  const int b = profile_bin(qx);
+  if (b < 0) return false;
+  const int window = static_cast<int>(std::ceil(kGradeProfileMaxGapM / kGradeProfileBinM));
+  int lo = -1, hi = -1;
+  for (int k = std::max(0, b - window); k <= std::min(kGradeProfileBins - 1, b + window); ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    if (!known[uk]) continue;
+    if (x[uk] <= qx && qx - x[uk] <= kGradeProfileMaxGapM && (lo < 0 || x[uk] > x[static_cast<std::size_t>(lo)])) lo = k;
+    if (x[uk] >= qx && x[uk] - qx <= kGradeProfileMaxGapM && (hi < 0 || x[uk] < x[static_cast<std::size_t>(hi)])) hi = k;
+  }
+  if (lo >= 0 && hi >= 0 && x[static_cast<std::size_t>(hi)] - x[static_cast<std::size_t>(lo)] <= kGradeProfileMaxGapM) {
+    const float x0 = x[static_cast<std::size_t>(lo)], x1 = x[static_cast<std::size_t>(hi)];
+    const float z0 = z[static_cast<std::size_t>(lo)], z1 = z[static_cast<std::size_t>(hi)];
+    qz = x1 > x0 ? z0 + (z1 - z0) * (qx - x0) / (x1 - x0) : std::min(z0, z1);
+    return true;
+  }
+  int near = lo >= 0 ? lo : hi;
+  if (lo >= 0 && hi >= 0 && x[static_cast<std::size_t>(hi)] - qx < qx - x[static_cast<std::size_t>(lo)]) near = hi;
+  if (near < 0 || std::abs(x[static_cast<std::size_t>(near)] - qx) > kGradeProfileNearM) return false;
+  qz = z[static_cast<std::size_t>(near)];
+  return true;
+}
+
+namespace {
 
 constexpr std::size_t kNoStop = ~std::size_t{0};  // road_area: no return ended the walk
 
@@ -561,18 +610,39 @@ int low_pause_bridge_row(std::size_t pending, int row, float occluder_rise) noex
 
 // E12: q goes on from p at a drivable grade with no step or obstacle cell on the line between them.
 // E20: off_road (past short vegetation), anywhere, not only in the corridor.
-bool continues_grade(const RoadGradeWalk& w, float px, float py, float pz, float qx, float qy, float qz,
-                     bool off_road) noexcept {
-  if (!off_road && std::abs(qy) > w.corridor_half_width_m) return false;
+// E29: off the corridor, q, p when it lies off the corridor too, and the lowest return of every cell on the line
+// between them lie at the height of the corridor's grade at their x (profile; no profile: q is not accepted).
+bool continues_grade(const RoadGradeWalk& w, const GradeProfile* profile, float px, float py, float pz, float qx,
+                     float qy, float qz, bool off_road) noexcept {
+  bool aside = false;
+  if (!off_road && std::abs(qy) > w.corridor_half_width_m) {
+    float road_z = 0.0f;
+    if (profile == nullptr || !profile->height_at(qx, road_z) || std::abs(qz - road_z) > kGradeProfileTolM) return false;
+    // p aside too (a road pixel that ran onto a sidewalk): it lies on the corridor's grade as well.
+    if (std::abs(py) > w.corridor_half_width_m && profile->height_at(px, road_z) &&
+        std::abs(pz - road_z) > kGradeProfileTolM)
+      return false;
+    aside = true;
+  }
   const float d = std::hypot(qx - px, qy - py);
   if (std::abs(qz - pz) > std::max(kMaxLinkStepM, w.max_grade * d)) return false;
   const int n = static_cast<int>(std::ceil(d / (0.5f * w.grid.cell_m)));
+  int last_cell = -1;
   for (int k = 1; k <= n; ++k) {
     const float u = static_cast<float>(k) / static_cast<float>(n);
-    const int cell = w.grid.cell_of(px + u * (qx - px), py + u * (qy - py));
+    const float sx = px + u * (qx - px);
+    const int cell = w.grid.cell_of(sx, py + u * (qy - py));
     if (cell < 0) return false;
     const auto ci = static_cast<std::size_t>(cell);
     if (w.step_cell[ci] || w.obstacle_cell[ci]) return false;
+    // E29: aside, the returns on the way (other rings, other columns) lie at the corridor's grade too; a sidewalk
+    // between p and q that no step cell marks stands a kerb above it.
+    if (aside && cell != last_cell && ci < w.cell_min_z.size() && std::isfinite(w.cell_min_z[ci])) {
+      float road_z = 0.0f;
+      if (!profile->height_at(sx, road_z)) road_z = pz + u * (qz - pz);  // no sample near: the line from p to q
+      if (std::abs(w.cell_min_z[ci] - road_z) > kGradeProfileTolM) return false;
+    }
+    last_cell = cell;
   }
   return true;
 }
@@ -627,6 +697,13 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
   std::fill(solid.begin(), solid.end(), 0.0f);
   std::fill(hole_near.begin(), hole_near.end(), 0.0f);
   std::fill(hole_far.begin(), hole_far.end(), 0.0f);
+  // E29: the corridor's grade, for the grade walk off the corridor.
+  GradeProfile profile;
+  const GradeProfile* profile_ptr = nullptr;
+  if (grade != nullptr && !point_label.empty()) {
+    profile.build(points, point_label, std::min(kGradeProfileHalfWidthM, grade->corridor_half_width_m));
+    profile_ptr = &profile;
+  }
   for (int c = 0; c < cols; ++c) {
     float reach2 = 0.0f;
     std::size_t far = 0;
@@ -733,7 +810,8 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
       }
       if (!road[i] && grade != nullptr && reach2 > 0.0f && !point_label.empty() &&
           point_label[i] == static_cast<uint8_t>(PointLabel::kGround) &&
-          continues_grade(*grade, last_x, last_y, last_z, points.x[i], points.y[i], points.z[i], off_road)) {
+          continues_grade(*grade, profile_ptr, last_x, last_y, last_z, points.x[i], points.y[i], points.z[i],
+                          off_road)) {
         skipped = 0;
         if (record_seeds && off_road && from_road && !seeded && vegetation == 0 &&
             seeds < static_cast<int>(grade->field_seeds.size())) {

@@ -4,6 +4,7 @@
 // (Fig. 7). Range-map index = row * cols + col, rows = beams by ascending elevation, columns wrap around.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 
@@ -88,6 +89,9 @@ void mark_ring_ramps(const PointsView& points, int rows, int cols, std::span<uin
 // line between them, and the point lies in the corridor ahead of or behind the vehicle: the road going on up or down
 // a grade, where the rings are metres apart and the range-map links of E3 break. Off the corridor two sparse rings
 // cannot tell a grade from a kerb the rings cross at a shallow angle (the sidewalk beyond), so there it stops.
+// Extension E29 (docs/perception.md): unless the point, the last walk point when it lies off the corridor too, and
+// the lowest returns of the cells between them (grade->cell_min_z) lie at the height of the corridor's grade at
+// their x (GradeProfile, built here from `point_label`).
 // Extension E14 (docs/perception.md): with `point_label` given, obstacle returns pause the walk instead of ending
 // it when they stand at least kOccluderMinRiseM above the last road point (a parked car, a pole, a person; a kerb
 // face is lower, a ditch's wall lies below and ends the walk); the first return past them goes on with the walk if
@@ -123,6 +127,32 @@ struct RoadGradeWalk {
   // E21, second walk: pixels with road value kFieldRoad (the field's components, adopt_field_components) are reached
   // over a bridge of ground and short-vegetation returns, from the start of a column or where its walk would end.
   bool bridge_to_field = false;
+  // E29: per grid cell the lowest return (metres, +inf where empty); empty = the returns aside are not checked.
+  std::span<const float> cell_min_z{};
+};
+// Extension E29 (docs/perception.md): the corridor's grade carried across the road. The road's height along the
+// vehicle's x axis, from the ground returns (point_label kGround) within kGradeProfileHalfWidthM of it (the path
+// the vehicle's body sweeps, on the road it stands on): per bin of kGradeProfileBinM along x the lowest of them.
+// Not the whole corridor: a sidewalk 2 m aside lies in it, and a ring meets the raised sidewalk metres nearer than
+// the road beside it, so some bins would hold only sidewalk returns.
+// Off the corridor the grade walk (E12) accepts a ground point when it, the last walk point if that lies off the
+// corridor too, and the lowest returns of the cells between them all lie within kGradeProfileTolM of this height
+// at their x: the grade runs along the road, and a ring crossing the road aside meets the surface at the height it
+// has where the ring crosses the vehicle's path; a sidewalk or a kerb top stands a kerb (0.12-0.15 m) above it.
+inline constexpr float kGradeProfileBinM = 0.5f;
+inline constexpr float kGradeProfileHalfWidthM = 1.0f;  // the vehicle's half width
+inline constexpr int kGradeProfileBins = 512;       // x within +-128 m
+inline constexpr float kGradeProfileMaxGapM = 5.0f;  // interpolate between two samples at most this far apart
+inline constexpr float kGradeProfileNearM = 0.5f;    // or take one sample this close
+inline constexpr float kGradeProfileTolM = 0.06f;    // E1's step: half a kerb
+struct GradeProfile {
+  std::array<float, kGradeProfileBins> x{}, z{};  // per bin: x and height of its lowest ground return
+  std::array<uint8_t, kGradeProfileBins> known{};
+  // Fills the profile from the ground returns with |y| <= half_width_m.
+  void build(const PointsView& points, std::span<const uint8_t> point_label, float half_width_m) noexcept;
+  // The road's height at x: linear between the nearest samples at or below and at or above x when they lie at most
+  // kGradeProfileMaxGapM apart, else the nearest sample within kGradeProfileNearM; false when there is neither.
+  [[nodiscard]] bool height_at(float qx, float& qz) const noexcept;
 };
 // E21: road value of a pixel of an adopted field component (road pixels are 1).
 inline constexpr uint8_t kFieldRoad = 2;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <utility>
 #include <vector>
@@ -451,6 +452,97 @@ TEST(RoadLabelling, RoadAreaGoesOnUpAGradeInTheCorridorUntilAStep) {
     aside.add(x, 3.0f + 0.1f * x, z);
   road_area(aside.view(), road, 5, 1, lut, 1.0f, scratch, area, label, &walk);
   EXPECT_EQ(area[static_cast<std::size_t>(g.cell_of(5.8f, 3.58f))], 0);
+}
+
+TEST(RoadLabelling, GradeProfileTakesTheCorridorsLowestGroundAndInterpolates) {
+  // E29. Ground returns in the corridor (|y| <= 2.5 m) on a 15 % grade at x = 10, 12 and 16 m; at 12 m a sidewalk
+  // return 0.15 m higher beside it (y 2.2) and an obstacle return lower (not ground); at 14 m a return outside the
+  // corridor (y 4), lower. The profile holds the lowest ground return per bin, interpolates between samples up to
+  // kGradeProfileMaxGapM on each side, and ends past the last sample (no extrapolation beyond kGradeProfileNearM).
+  constexpr auto kG = static_cast<uint8_t>(PointLabel::kGround), kO = static_cast<uint8_t>(PointLabel::kObstacle);
+  Cloud c;
+  std::vector<uint8_t> label;
+  const auto add = [&](float x, float y, float z, uint8_t l) {
+    c.add(x, y, z);
+    label.push_back(l);
+  };
+  add(10.0f, 0.0f, 1.5f, kG);
+  add(12.0f, 2.2f, 1.95f, kG);
+  add(12.1f, -1.0f, 1.815f, kG);
+  add(12.2f, 0.5f, 0.5f, kO);
+  add(14.0f, 4.0f, 0.0f, kG);
+  add(16.0f, 1.0f, 2.4f, kG);
+  GradeProfile profile;
+  profile.build(c.view(), label, 2.5f);
+  float z = 0.0f;
+  ASSERT_TRUE(profile.height_at(11.0f, z));
+  EXPECT_NEAR(z, 1.5f + 0.15f * 1.0f, 0.01f);  // between 10 m and the road return at 12.1 m
+  ASSERT_TRUE(profile.height_at(14.0f, z));
+  EXPECT_NEAR(z, 2.1f, 0.01f);  // between 12.1 and 16 m: the return aside at 14 m takes no part
+  ASSERT_TRUE(profile.height_at(16.3f, z));
+  EXPECT_NEAR(z, 2.4f, 0.01f);  // within kGradeProfileNearM of the last sample
+  EXPECT_FALSE(profile.height_at(17.0f, z));
+  EXPECT_FALSE(profile.height_at(4.0f, z));  // more than kGradeProfileMaxGapM before the first sample
+  // Samples 4.5 m apart are interpolated, 7 m apart (a ring missing in the corridor) not.
+  Cloud far;
+  far.add(10.0f, 0.0f, 0.0f);
+  far.add(14.5f, 0.0f, 0.9f);
+  profile.build(far.view(), std::vector<uint8_t>(2, kG), 2.5f);
+  ASSERT_TRUE(profile.height_at(12.25f, z));
+  EXPECT_NEAR(z, 0.45f, 0.01f);
+  far.x[1] = 17.0f;
+  profile.build(far.view(), std::vector<uint8_t>(2, kG), 2.5f);
+  EXPECT_FALSE(profile.height_at(13.5f, z));
+  ASSERT_TRUE(profile.height_at(16.8f, z));
+  EXPECT_NEAR(z, 0.9f, 0.01f);
+}
+
+TEST(RoadLabelling, GradeWalkLeavesTheCorridorAtTheCorridorsGradeOnly) {
+  // E29. Column 0 straight ahead: road at 2 and 4 m (z 0), then ground climbing 15 %: 6 (0.3), 8 (0.6), 10 (0.9),
+  // 12 m (1.2). Column 1 at y = 0.3 x (16.7 degrees, its own 10-degree bin) sees the same grade; it leaves the
+  // corridor (2.5 m) after x = 8 m. Its returns at the corridor's grade go on with the walk (reach 12.5 m); 0.15 m
+  // above it (a sidewalk beside the road) they end it as before E29 (8 m, and E15 half way to the 10 m return).
+  const GridShape g{120, 60, 0.2f, 10, 30};
+  PolarLut lut;
+  lut.build(g, 36);
+  std::vector<float> scratch(72);
+  std::vector<uint8_t> area(g.cells()), step(g.cells(), 0), obstacle(g.cells(), 0);
+  const RoadGradeWalk walk{g, step, obstacle, kRoadMaxGrade, 2.5f, {}};
+  constexpr auto kG = static_cast<uint8_t>(PointLabel::kGround);
+  const std::vector<uint8_t> road{1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0}, label(12, kG);
+  const auto scene = [](float raise_aside) {
+    Cloud c;
+    for (const float x : {2.0f, 4.0f, 6.0f, 8.0f, 10.0f, 12.0f}) {
+      const float z = std::max(0.0f, 0.15f * (x - 4.0f));
+      c.add(x, 0.0f, z);
+      c.add(x, 0.3f * x, z + (0.3f * x > 2.5f ? raise_aside : 0.0f));
+    }
+    return c;
+  };
+  const auto at = [&](float x) { return area[static_cast<std::size_t>(g.cell_of(x, 0.3f * x))]; };
+  const Cloud grade = scene(0.0f);
+  road_area(grade.view(), road, 6, 2, lut, 1.0f, scratch, area, label, &walk);
+  EXPECT_EQ(at(11.5f), 1);
+  EXPECT_EQ(area[static_cast<std::size_t>(g.cell_of(11.5f, 0.1f))], 1);
+  const Cloud sidewalk = scene(0.15f);
+  road_area(sidewalk.view(), road, 6, 2, lut, 1.0f, scratch, area, label, &walk);
+  EXPECT_EQ(at(8.5f), 1);
+  EXPECT_EQ(at(10.0f), 0);
+  EXPECT_EQ(area[static_cast<std::size_t>(g.cell_of(11.5f, 0.1f))], 1);  // the corridor's own column goes on
+  // The lowest returns of the cells on the way (other rings, other columns): a cell between the 8 and 10 m returns
+  // whose lowest return stands 0.15 m above the grade (a sidewalk no step cell marks) ends the walk at 8 m; at the
+  // grade it does not.
+  std::vector<float> min_z(g.cells(), std::numeric_limits<float>::infinity());
+  RoadGradeWalk checked = walk;
+  checked.cell_min_z = min_z;
+  const auto way = static_cast<std::size_t>(g.cell_of(9.0f, 2.7f));
+  min_z[way] = 0.75f + 0.15f;
+  road_area(grade.view(), road, 6, 2, lut, 1.0f, scratch, area, label, &checked);
+  EXPECT_EQ(at(11.5f), 0);
+  EXPECT_EQ(at(8.5f), 1);
+  min_z[way] = 0.75f;
+  road_area(grade.view(), road, 6, 2, lut, 1.0f, scratch, area, label, &checked);
+  EXPECT_EQ(at(11.5f), 1);
 }
 
 }  // namespace
