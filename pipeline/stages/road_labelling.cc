@@ -559,6 +559,21 @@ int low_pause_bridge_row(std::size_t pending, int row, float occluder_rise) noex
   return row;
 }
 
+// Whether the straight line from (px, py) to (qx, qy), sampled every half cell (q's cell included), meets a step
+// cell, or an obstacle cell when `obstacles`, or leaves the grid.
+bool line_blocked(const RoadGradeWalk& w, float px, float py, float qx, float qy, bool obstacles) noexcept {
+  const float d = std::hypot(qx - px, qy - py);
+  const int n = static_cast<int>(std::ceil(d / (0.5f * w.grid.cell_m)));
+  for (int k = 1; k <= n; ++k) {
+    const float u = static_cast<float>(k) / static_cast<float>(n);
+    const int cell = w.grid.cell_of(px + u * (qx - px), py + u * (qy - py));
+    if (cell < 0) return true;
+    const auto ci = static_cast<std::size_t>(cell);
+    if (w.step_cell[ci] || (obstacles && w.obstacle_cell[ci])) return true;
+  }
+  return false;
+}
+
 // E12: q goes on from p at a drivable grade with no step or obstacle cell on the line between them.
 // E20: off_road (past short vegetation), anywhere, not only in the corridor.
 bool continues_grade(const RoadGradeWalk& w, float px, float py, float pz, float qx, float qy, float qz,
@@ -566,15 +581,7 @@ bool continues_grade(const RoadGradeWalk& w, float px, float py, float pz, float
   if (!off_road && std::abs(qy) > w.corridor_half_width_m) return false;
   const float d = std::hypot(qx - px, qy - py);
   if (std::abs(qz - pz) > std::max(kMaxLinkStepM, w.max_grade * d)) return false;
-  const int n = static_cast<int>(std::ceil(d / (0.5f * w.grid.cell_m)));
-  for (int k = 1; k <= n; ++k) {
-    const float u = static_cast<float>(k) / static_cast<float>(n);
-    const int cell = w.grid.cell_of(px + u * (qx - px), py + u * (qy - py));
-    if (cell < 0) return false;
-    const auto ci = static_cast<std::size_t>(cell);
-    if (w.step_cell[ci] || w.obstacle_cell[ci]) return false;
-  }
-  return true;
+  return !line_blocked(w, px, py, qx, qy, true);
 }
 
 // E20: the row of the first short-vegetation return of column c after row r within kVegetationEdgeM (horizontal) of
@@ -607,6 +614,21 @@ bool short_vegetation_run(const PointsView& points, const RoadGradeWalk& walk, i
 
 }  // namespace
 
+float walk_slope(const WalkPoint& back, const WalkPoint& last) noexcept {
+  const float run = std::hypot(last.x - back.x, last.y - back.y);
+  if (!(run >= kKerbSlopeMinRunM)) return 0.0f;
+  return std::clamp((last.z - back.z) / run, -kRoadMaxGrade, kRoadMaxGrade);
+}
+
+bool walk_meets_kerb(const RoadGradeWalk& walk, const WalkPoint& last, float slope, const WalkPoint& q) noexcept {
+  // In the corridor the road the vehicle is on goes on (E12's reading); rough ground there marks speckled steps.
+  if (std::abs(q.y) <= walk.corridor_half_width_m) return false;
+  const float expected = last.z + slope * std::hypot(q.x - last.x, q.y - last.y);
+  if (!(std::abs(q.z - expected) > kKerbResidualM)) return false;
+  // Steps only: past an occluder (E14) the line crosses its obstacle cells.
+  return line_blocked(walk, last.x, last.y, q.x, q.y, false);
+}
+
 int road_area(const PointsView& points, std::span<const uint8_t> road, int rows, int cols, const PolarLut& lut,
               float blind_radius_m, std::span<float> scratch, std::span<uint8_t> area,
               std::span<const uint8_t> point_label, const RoadGradeWalk* grade, const GridShape* lut_grid) noexcept {
@@ -638,6 +660,8 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
     bool from_road = false;  // E21: the walk met a road point (seeds come only from walks that started on road)
     float occluder_rise = 0.0f;
     float last_x = 0.0f, last_y = 0.0f, last_z = 0.0f;
+    WalkPoint back;          // E28: the walk point the column's grade is taken from
+    bool have_back = false;
     std::size_t stop = kNoStop;     // the first return past the last road point, when the walk ended
     std::size_t pending = kNoStop;  // the first return skipped or paused over since the last road point
     float col_near = 0.0f, col_far = 0.0f;  // E27: this column's hidden interval (none while col_far is 0)
@@ -767,9 +791,21 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
         stop = pending;
         break;
       }
+      // E28: a road point past a kerb (off the corridor, off the column's grade, over a step cell) ends the walk.
+      if (road[i] == 1 && grade != nullptr && reach2 > 0.0f && !off_road &&
+          walk_meets_kerb(*grade, WalkPoint{last_x, last_y, last_z},
+                          have_back ? walk_slope(back, WalkPoint{last_x, last_y, last_z}) : 0.0f,
+                          WalkPoint{points.x[i], points.y[i], points.z[i]})) {
+        stop = pending != kNoStop ? pending : i;
+        break;
+      }
       skipped = 0;
       pending = kNoStop;
       if (road[i] == 1) from_road = true;
+      if (reach2 > 0.0f && (!have_back || std::hypot(last_x - back.x, last_y - back.y) >= kKerbSlopeBaseM)) {
+        back = WalkPoint{last_x, last_y, last_z};
+        have_back = true;
+      }
       last_x = points.x[i], last_y = points.y[i], last_z = points.z[i];
       const float d2 = points.x[i] * points.x[i] + points.y[i] * points.y[i];
       if (d2 > reach2) {

@@ -124,6 +124,25 @@ struct RoadGradeWalk {
   // over a bridge of ground and short-vegetation returns, from the start of a column or where its walk would end.
   bool bridge_to_field = false;
 };
+// Extension E28 (docs/perception.md): a road point of the walk that lies off the corridor, departs by more than
+// kKerbResidualM from the height the column's grade so far predicts for it, and is reached over a step cell (the
+// straight line from the last walk point to it crosses one) is past a kerb: the walk ends there. On a sparse sensor
+// the rings are metres apart and the road component can hold a sidewalk (a ring climbing the kerb face links both
+// levels), so the walk met a road point on the sidewalk and went on over it; the grid's step layer saw the kerb.
+// The grade so far (walk_slope): from a walk point of the column, `back`, to the last one; `back` moves up to the last
+// walk point each time the walk has gone kKerbSlopeBaseM or more past it.
+inline constexpr float kKerbResidualM = 0.03f;
+inline constexpr float kKerbSlopeBaseM = 1.0f;
+inline constexpr float kKerbSlopeMinRunM = 0.5f;
+struct WalkPoint {
+  float x = 0.0f, y = 0.0f, z = 0.0f;
+};
+// The grade (rise per metre) from `back` to `last`, clamped to +-kRoadMaxGrade; 0 when they lie closer than
+// kKerbSlopeMinRunM (two returns that close give the range noise, not a grade).
+[[nodiscard]] float walk_slope(const WalkPoint& back, const WalkPoint& last) noexcept;
+// Whether the walk's next road point q, after the walk point `last` on a grade `slope`, is past a kerb (E28).
+[[nodiscard]] bool walk_meets_kerb(const RoadGradeWalk& walk, const WalkPoint& last, float slope,
+                                   const WalkPoint& q) noexcept;
 // E21: road value of a pixel of an adopted field component (road pixels are 1).
 inline constexpr uint8_t kFieldRoad = 2;
 inline constexpr float kFieldBridgeM = 15.0f;  // E21: the longest bridge to a field pixel (a 3 m verge crossed at 12 deg)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "pipeline/stages/road_labelling.h"
+#include "test/support/diagonal_column.h"
 
 namespace drivable::pipeline {
 namespace {
@@ -451,6 +452,70 @@ TEST(RoadLabelling, RoadAreaGoesOnUpAGradeInTheCorridorUntilAStep) {
     aside.add(x, 3.0f + 0.1f * x, z);
   road_area(aside.view(), road, 5, 1, lut, 1.0f, scratch, area, label, &walk);
   EXPECT_EQ(area[static_cast<std::size_t>(g.cell_of(5.8f, 3.58f))], 0);
+}
+
+// E28: a road point past a kerb ends the walk. One column at 45 degrees (off the corridor beyond 3.5 m), road points
+// at 2-8 m on the road (z 0), then the sidewalk at 10 and 12 m 0.12 m up, road too (the component holds it).
+class KerbWalk : public ::testing::Test, public test::WalkGrid {
+ protected:
+  KerbWalk() : WalkGrid(200) {}
+  float reach(const std::vector<test::ColumnReturn>& column) {
+    const test::DiagonalColumn c(column, grid);
+    const RoadGradeWalk walk{grid, step, obstacle, kRoadMaxGrade, 2.5f, {}};
+    road_area(c.view(), c.road, c.rows(), 1, lut, 1.0f, scratch, area, c.label, &walk);
+    return test::diagonal_reach(area, grid, 19.0f);
+  }
+  void mark(std::vector<uint8_t>& layer, float d) {
+    layer[static_cast<std::size_t>(grid.cell_of(d * std::sqrt(0.5f), d * std::sqrt(0.5f)))] = 1;
+  }
+  static std::vector<test::ColumnReturn> sidewalk() {
+    return {{2, 0, 1, 0}, {4, 0, 1, 0}, {6, 0, 1, 0}, {8, 0, 1, 0}, {10, 0.12f, 1, 0}, {12, 0.12f, 1, 0}};
+  }
+};
+
+TEST_F(KerbWalk, ARoadPointOnTheSidewalkPastAStepEndsTheWalk) {
+  // Without a step cell nothing tells the sidewalk from the road: the walk takes it (12 m).
+  EXPECT_NEAR(reach(sidewalk()), 12.0f, 0.3f);
+  // The kerb's step cell at 9 m: the walk ends at 8 m and the area half way to the sidewalk return (E15), 9 m.
+  mark(step, 9.0f);
+  EXPECT_NEAR(reach(sidewalk()), 9.0f, 0.3f);
+  // The road going on at the road's height past the same step cell (a speckle of the step layer): no kerb.
+  EXPECT_NEAR(reach({{2, 0, 1, 0}, {4, 0, 1, 0}, {6, 0, 1, 0}, {8, 0, 1, 0}, {10, 0.02f, 1, 0}, {12, 0, 1, 0}}),
+              12.0f, 0.3f);
+}
+
+TEST_F(KerbWalk, AGradeAcrossAStepCellGoesOn) {
+  // A 6 % grade from 4 m on (z = 0.06 (d - 4)): the point at 10 m is 0.36 m up, where the grade from 6 to 8 m puts
+  // it, so the step cell at 9 m does not end the walk. The same 0.36 m after a flat column ends it.
+  mark(step, 9.0f);
+  EXPECT_NEAR(reach({{2, 0, 1, 0}, {4, 0, 1, 0}, {6, 0.12f, 1, 0}, {8, 0.24f, 1, 0}, {10, 0.36f, 1, 0},
+                     {12, 0.48f, 1, 0}}),
+              12.0f, 0.3f);
+  EXPECT_NEAR(reach({{2, 0, 1, 0}, {4, 0, 1, 0}, {6, 0, 1, 0}, {8, 0, 1, 0}, {10, 0.36f, 1, 0}, {12, 0.48f, 1, 0}}),
+              9.0f, 0.3f);
+}
+
+TEST(RoadLabelling, WalkSlopeAndKerbTest) {
+  // The grade from two walk points: clamped to kRoadMaxGrade, 0 when they lie closer than kKerbSlopeMinRunM.
+  EXPECT_NEAR(walk_slope({0, 0, 0}, {2, 0, 0.1f}), 0.05f, 1e-6f);
+  EXPECT_NEAR(walk_slope({0, 0, 0}, {1, 0, 0.5f}), kRoadMaxGrade, 1e-6f);
+  EXPECT_EQ(walk_slope({0, 0, 0}, {0.3f, 0, 0.05f}), 0.0f);
+  const GridShape g{100, 100, 0.2f, 50, 50};  // 20 m square, sensor at the centre
+  std::vector<uint8_t> step(g.cells(), 0), obstacle(g.cells(), 0);
+  const RoadGradeWalk walk{g, step, obstacle, kRoadMaxGrade, 2.5f, {}};
+  // A kerb along y = 3.5 m (a row of step cells): the sidewalk point at (6, 4, 0.12) from the road point at (4, 3, 0).
+  const auto kerb = [&](std::vector<uint8_t>& layer) {
+    for (float x = 0.05f; x < 10.0f; x += 0.1f) layer[static_cast<std::size_t>(g.cell_of(x, 3.5f))] = 1;
+  };
+  kerb(step);
+  EXPECT_TRUE(walk_meets_kerb(walk, {4, 3, 0}, 0.0f, {6, 4, 0.12f}));
+  EXPECT_FALSE(walk_meets_kerb(walk, {4, 3, 0}, 0.0f, {6, 4, 0.02f}));    // within kKerbResidualM of the road
+  EXPECT_FALSE(walk_meets_kerb(walk, {4, 3, 0}, 0.06f, {6, 4, 0.12f}));   // on the grade (0.134 predicted)
+  EXPECT_FALSE(walk_meets_kerb(walk, {4, 1, 0}, 0.0f, {6, 2, 0.12f}));    // in the corridor
+  step.assign(g.cells(), 0);
+  EXPECT_FALSE(walk_meets_kerb(walk, {4, 3, 0}, 0.0f, {6, 4, 0.12f}));    // no step on the line
+  kerb(obstacle);
+  EXPECT_FALSE(walk_meets_kerb(walk, {4, 3, 0}, 0.0f, {6, 4, 0.12f}));    // an obstacle's cells are no kerb
 }
 
 }  // namespace
