@@ -564,17 +564,37 @@ void GradeProfile::build(const PointsView& points, std::span<const uint8_t> poin
   known.fill(0);
   const std::size_t n = std::min(points.size(), point_label.size());
   const auto ground = static_cast<uint8_t>(PointLabel::kGround);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (point_label[i] != ground || !(points.range_m[i] > 0.0f) || !(std::abs(points.y[i]) <= half_width_m))
-      continue;
+  const auto take = [&](std::size_t i) noexcept {
+    if (point_label[i] != ground || !(points.range_m[i] > 0.0f) || !(std::abs(points.y[i]) <= half_width_m)) return;
     const int b = profile_bin(points.x[i]);
-    if (b < 0) continue;
+    if (b < 0) return;
     const auto ub = static_cast<std::size_t>(b);
     if (!known[ub] || points.z[i] < z[ub]) {
       known[ub] = 1;
       x[ub] = points.x[i];
       z[ub] = points.z[i];
     }
+  };
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  // Most pixels lie off the vehicle's path: four at a time, only those with |y| <= half_width_m go on.
+  const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff)), half = _mm_set1_ps(half_width_m);
+  for (; i + 4 <= n; i += 4) {
+    auto on_path = static_cast<unsigned>(
+        _mm_movemask_ps(_mm_cmple_ps(_mm_and_ps(_mm_loadu_ps(points.y.data() + i), abs_mask), half)));
+    for (; on_path != 0; on_path &= on_path - 1) take(i + static_cast<std::size_t>(std::countr_zero(on_path)));
+  }
+#endif
+  for (; i < n; ++i) take(i);
+  int16_t last = -1;
+  for (std::size_t b = 0; b < known.size(); ++b) {
+    if (known[b]) last = static_cast<int16_t>(b);
+    below[b] = last;
+  }
+  last = -1;
+  for (std::size_t b = known.size(); b-- > 0;) {
+    if (known[b]) last = static_cast<int16_t>(b);
+    above[b] = last;
   }
 }
 
@@ -582,13 +602,13 @@ bool GradeProfile::height_at(float qx, float& qz) const noexcept {
   const int b = profile_bin(qx);
   if (b < 0) return false;
   const int window = static_cast<int>(std::ceil(kGradeProfileMaxGapM / kGradeProfileBinM));
-  int lo = -1, hi = -1;
-  for (int k = std::max(0, b - window); k <= std::min(kGradeProfileBins - 1, b + window); ++k) {
-    const auto uk = static_cast<std::size_t>(k);
-    if (!known[uk]) continue;
-    if (x[uk] <= qx && qx - x[uk] <= kGradeProfileMaxGapM && (lo < 0 || x[uk] > x[static_cast<std::size_t>(lo)])) lo = k;
-    if (x[uk] >= qx && x[uk] - qx <= kGradeProfileMaxGapM && (hi < 0 || x[uk] < x[static_cast<std::size_t>(hi)])) hi = k;
-  }
+  const auto ub = static_cast<std::size_t>(b);
+  // The known sample with the largest x <= qx and the one with the smallest x >= qx: bins are ordered along x, so
+  // they lie in bin b or the nearest known bin below (above) it. Then the window and the gap as a search would.
+  int lo = known[ub] && x[ub] <= qx ? b : (b > 0 ? below[ub - 1] : -1);
+  int hi = known[ub] && x[ub] >= qx ? b : (b + 1 < kGradeProfileBins ? above[ub + 1] : -1);
+  if (lo >= 0 && (b - lo > window || !(qx - x[static_cast<std::size_t>(lo)] <= kGradeProfileMaxGapM))) lo = -1;
+  if (hi >= 0 && (hi - b > window || !(x[static_cast<std::size_t>(hi)] - qx <= kGradeProfileMaxGapM))) hi = -1;
   if (lo >= 0 && hi >= 0 && x[static_cast<std::size_t>(hi)] - x[static_cast<std::size_t>(lo)] <= kGradeProfileMaxGapM) {
     const float x0 = x[static_cast<std::size_t>(lo)], x1 = x[static_cast<std::size_t>(hi)];
     const float z0 = z[static_cast<std::size_t>(lo)], z1 = z[static_cast<std::size_t>(hi)];
@@ -934,6 +954,7 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
       }
       // E28: a road point past a kerb (off the corridor, off the column's grade, over a step cell) ends the walk.
       if (road[i] == 1 && grade != nullptr && reach2 > 0.0f && !off_road &&
+          std::abs(points.y[i]) > grade->corridor_half_width_m &&  // walk_meets_kerb's first test, before the slope
           walk_meets_kerb(*grade, WalkPoint{last_x, last_y, last_z},
                           have_back ? walk_slope(back, WalkPoint{last_x, last_y, last_z}) : 0.0f,
                           WalkPoint{points.x[i], points.y[i], points.z[i]})) {
@@ -943,7 +964,8 @@ int road_area(const PointsView& points, std::span<const uint8_t> road, int rows,
       skipped = 0;
       pending = kNoStop;
       if (road[i] == 1) from_road = true;
-      if (reach2 > 0.0f && (!have_back || std::hypot(last_x - back.x, last_y - back.y) >= kKerbSlopeBaseM)) {
+      const float back_dx = last_x - back.x, back_dy = last_y - back.y;  // squared: this runs at every step
+      if (reach2 > 0.0f && (!have_back || back_dx * back_dx + back_dy * back_dy >= kKerbSlopeBaseM * kKerbSlopeBaseM)) {
         back = WalkPoint{last_x, last_y, last_z};
         have_back = true;
       }

@@ -153,6 +153,8 @@ inline constexpr float kGradeProfileTolM = 0.06f;    // E1's step: half a kerb
 struct GradeProfile {
   std::array<float, kGradeProfileBins> x{}, z{};  // per bin: x and height of its lowest ground return
   std::array<uint8_t, kGradeProfileBins> known{};
+  // Per bin: the nearest known bin at or below it, and at or above it (-1: none); filled by build for height_at.
+  std::array<int16_t, kGradeProfileBins> below{}, above{};
   // Fills the profile from the ground returns with |y| <= half_width_m.
   void build(const PointsView& points, std::span<const uint8_t> point_label, float half_width_m) noexcept;
   // The road's height at x: linear between the nearest samples at or below and at or above x when they lie at most

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <random>
 #include <utility>
 #include <vector>
 
@@ -616,6 +617,79 @@ TEST(RoadLabelling, WalkSlopeAndKerbTest) {
   EXPECT_FALSE(walk_meets_kerb(walk, {4, 3, 0}, 0.0f, {6, 4, 0.12f}));    // no step on the line
   kerb(obstacle);
   EXPECT_FALSE(walk_meets_kerb(walk, {4, 3, 0}, 0.0f, {6, 4, 0.12f}));    // an obstacle's cells are no kerb
+}
+
+// GradeProfile's reading as a plain search: the lowest ground return per bin, and for height_at the known samples
+// within the window of kGradeProfileMaxGapM around x, compared with build (four pixels at a time) and height_at
+// (the nearest known bins looked up) on random clouds.
+TEST(RoadLabelling, GradeProfileEqualsAPlainSearchOnRandomClouds) {
+  std::mt19937 rng(29);
+  std::uniform_real_distribution<float> along(-140.0f, 140.0f), across(-2.0f, 2.0f), height(-1.0f, 1.0f);
+  std::uniform_int_distribution<int> kind(0, 9);
+  int interpolated = 0, missing = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const std::size_t n = 50 + static_cast<std::size_t>(trial) * 7;  // sparse to dense, odd sizes
+    std::vector<float> x(n), y(n), z(n), r(n);
+    std::vector<uint8_t> label(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      x[i] = trial % 2 ? along(rng) : 0.1f * along(rng);
+      y[i] = across(rng), z[i] = height(rng), r[i] = kind(rng) == 0 ? 0.0f : 5.0f;
+      label[i] = static_cast<uint8_t>(kind(rng) < 7 ? PointLabel::kGround : PointLabel::kObstacle);
+    }
+    GradeProfile profile;
+    profile.build(PointsView{x, y, z, r}, label, 1.0f);
+    std::vector<int> known(kGradeProfileBins, 0);
+    std::vector<float> px(kGradeProfileBins), pz(kGradeProfileBins);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (label[i] != static_cast<uint8_t>(PointLabel::kGround) || !(r[i] > 0.0f) || !(std::abs(y[i]) <= 1.0f)) continue;
+      const float fb = std::floor(x[i] / kGradeProfileBinM) + static_cast<float>(kGradeProfileBins / 2);
+      if (!(fb >= 0.0f && fb < static_cast<float>(kGradeProfileBins))) continue;
+      const auto b = static_cast<std::size_t>(fb);
+      if (!known[b] || z[i] < pz[b]) known[b] = 1, px[b] = x[i], pz[b] = z[i];
+    }
+    for (std::size_t b = 0; b < known.size(); ++b) {
+      ASSERT_EQ(profile.known[b] != 0, known[b] != 0) << b;
+      if (known[b]) {
+        ASSERT_EQ(profile.z[b], pz[b]) << b;
+      }
+    }
+    for (int q = 0; q < 200; ++q) {
+      const float qx = trial % 2 ? along(rng) : 0.1f * along(rng);
+      const float fb = std::floor(qx / kGradeProfileBinM) + static_cast<float>(kGradeProfileBins / 2);
+      const int b = static_cast<int>(fb);
+      int lo = -1, hi = -1;
+      for (int k = std::max(0, b - 10); k <= std::min(kGradeProfileBins - 1, b + 10); ++k) {
+        const auto uk = static_cast<std::size_t>(k);
+        if (!known[uk]) continue;
+        if (px[uk] <= qx && qx - px[uk] <= kGradeProfileMaxGapM && (lo < 0 || px[uk] > px[static_cast<std::size_t>(lo)])) lo = k;
+        if (px[uk] >= qx && px[uk] - qx <= kGradeProfileMaxGapM && (hi < 0 || px[uk] < px[static_cast<std::size_t>(hi)])) hi = k;
+      }
+      bool expected_known = false;
+      float expected = 0.0f;
+      if (lo >= 0 && hi >= 0 && px[static_cast<std::size_t>(hi)] - px[static_cast<std::size_t>(lo)] <= kGradeProfileMaxGapM) {
+        const float x0 = px[static_cast<std::size_t>(lo)], x1 = px[static_cast<std::size_t>(hi)];
+        const float z0 = pz[static_cast<std::size_t>(lo)], z1 = pz[static_cast<std::size_t>(hi)];
+        expected = x1 > x0 ? z0 + (z1 - z0) * (qx - x0) / (x1 - x0) : std::min(z0, z1);
+        expected_known = true;
+        ++interpolated;
+      } else {
+        int near = lo >= 0 ? lo : hi;
+        if (lo >= 0 && hi >= 0 && px[static_cast<std::size_t>(hi)] - qx < qx - px[static_cast<std::size_t>(lo)]) near = hi;
+        if (near >= 0 && std::abs(px[static_cast<std::size_t>(near)] - qx) <= kGradeProfileNearM) {
+          expected = pz[static_cast<std::size_t>(near)];
+          expected_known = true;
+        }
+      }
+      missing += expected_known ? 0 : 1;
+      float got = -99.0f;
+      ASSERT_EQ(profile.height_at(qx, got), expected_known) << "trial " << trial << ", x " << qx;
+      if (expected_known) {
+        ASSERT_EQ(got, expected) << "trial " << trial << ", x " << qx;
+      }
+    }
+  }
+  EXPECT_GT(interpolated, 100);
+  EXPECT_GT(missing, 100);
 }
 
 }  // namespace
