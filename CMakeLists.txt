@@ -8,6 +8,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(DRIVABLE_BUILD_TESTS "Build the test suite and benchmarks" ON)
+option(DRIVABLE_BUILD_BENCHMARKS "Build the Google Benchmark executables (with the tests)" ON)
 option(DRIVABLE_FUZZ "Build libFuzzer targets (clang only)" OFF)
 option(DRIVABLE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 

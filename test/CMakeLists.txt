@@ -24,6 +24,18 @@ target_compile_definitions(drivable_test_support PRIVATE
   DRIVABLE_BINARY_DIR="${PROJECT_BINARY_DIR}")
 target_link_libraries(drivable_test_support PUBLIC GTest::gtest)
 
+# With clang, every test executable reuses one precompiled header of GoogleTest, GoogleMock and the standard
+# headers most tests include: parsing them was a third of a sanitizer build's test compile time. (With g++ at -O3
+# a precompiled header made a test compile slower, so it is clang only.)
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  # An executable (with no tests), so that its header is built position-independent as the tests are.
+  add_executable(drivable_test_pch support/test_pch.cc)
+  drivable_strict(drivable_test_pch)
+  target_link_libraries(drivable_test_pch PRIVATE GTest::gtest GTest::gmock GTest::gtest_main)
+  target_precompile_headers(drivable_test_pch PRIVATE
+    <gtest/gtest.h> <gmock/gmock.h> <algorithm> <array> <cmath> <cstdint> <filesystem> <span> <string> <vector>)
+endif()
+
 foreach(folder config drivers pipeline daemon tools systemd)
   file(GLOB_RECURSE _tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cc)
   foreach(src ${_tests})
@@ -31,6 +43,9 @@ foreach(folder config drivers pipeline daemon tools systemd)
     add_executable(${name} ${src})
     drivable_strict(${name})
     target_link_libraries(${name} PRIVATE ${_libs_${folder}} drivable_test_support GTest::gtest GTest::gmock GTest::gtest_main)
+    if(TARGET drivable_test_pch)
+      target_precompile_headers(${name} REUSE_FROM drivable_test_pch)
+    endif()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
     if(folder STREQUAL "tools" OR folder STREQUAL "daemon" OR folder STREQUAL "systemd")
       # These run the built executables.
@@ -41,6 +56,9 @@ foreach(folder config drivers pipeline daemon tools systemd)
       endforeach()
     endif()
   endforeach()
+  if(NOT DRIVABLE_BUILD_BENCHMARKS)
+    continue()
+  endif()
   file(GLOB_RECURSE _benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_bench.cc)
   foreach(src ${_benches})
     get_filename_component(name ${src} NAME_WE)
