@@ -49,11 +49,9 @@ struct WalkGrid {
   std::vector<float> scratch = std::vector<float>(72);
   std::vector<uint8_t> area, step, obstacle;
 
-  explicit WalkGrid(int cells)
-      : grid{cells, cells, 0.2f, cells / 2, cells / 2},
-        area(grid.cells()),
-        step(grid.cells(), 0),
-        obstacle(grid.cells(), 0) {
+  explicit WalkGrid(int cells) : WalkGrid(pipeline::GridShape{cells, cells, 0.2f, cells / 2, cells / 2}) {}
+  explicit WalkGrid(const pipeline::GridShape& shape)
+      : grid(shape), area(grid.cells()), step(grid.cells(), 0), obstacle(grid.cells(), 0) {
     lut.build(grid, 36);
   }
 };

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <initializer_list>
 #include <numbers>
 #include <utility>
 #include <vector>
@@ -152,18 +153,25 @@ TEST(RoadOccludedHole, IntervalsThatDoNotOverlapLeaveNoHole) {
   EXPECT_EQ(s.at(29.5f), 1);
 }
 
+// Road at 2, 4 and 6 m, then `rest`: the E30 columns.
+std::vector<Return> road_to_6m_then(std::initializer_list<Return> rest) {
+  std::vector<Return> column{road_at(2.0f), road_at(4.0f), road_at(6.0f)};
+  column.insert(column.end(), rest);
+  return column;
+}
+
 TEST(RoadFaceFoot, AWalkThatEndsAtAWallReachesItsFoot) {
   // Road at 2, 4 and 6 m, a wall at 7.5 m (returns 0.3, 1 and 2 m up), nothing past it. Before E30 the column ended
   // paused and the area at the last road point, 6 m.
-  Scene s = one_column({road_at(2.0f), road_at(4.0f), road_at(6.0f), obstacle_at(7.5f, 0.3f), obstacle_at(7.5f, 1.0f),
-                        obstacle_at(7.5f, 2.0f)});
+  Scene s = one_column(road_to_6m_then({obstacle_at(7.5f, 0.3f), obstacle_at(7.5f, 1.0f),
+                        obstacle_at(7.5f, 2.0f)}));
   s.run(5);
   EXPECT_EQ(s.at(7.2f), 1);
   EXPECT_EQ(s.at(7.8f), 0);
 }
 
 TEST(RoadFaceFoot, NoFartherThanKRoadEdgeMaxGapMPastTheLastRoadPoint) {
-  Scene s = one_column({road_at(2.0f), road_at(4.0f), road_at(6.0f), obstacle_at(9.0f, 0.5f), obstacle_at(9.0f, 1.5f)});
+  Scene s = one_column(road_to_6m_then({obstacle_at(9.0f, 0.5f), obstacle_at(9.0f, 1.5f)}));
   s.run(5);
   EXPECT_EQ(s.at(6.0f + kRoadEdgeMaxGapM - 0.3f), 1);
   EXPECT_EQ(s.at(6.0f + kRoadEdgeMaxGapM + 0.3f), 0);
@@ -172,8 +180,8 @@ TEST(RoadFaceFoot, NoFartherThanKRoadEdgeMaxGapMPastTheLastRoadPoint) {
 TEST(RoadFaceFoot, ALowReturnWithTheFaceJustBehindItIsTheFoot) {
   // The first return past the road is 0.1 m up (the wall's foot, labelled obstacle); the face above it lies within
   // kFaceDepthM.
-  Scene s = one_column({road_at(2.0f), road_at(4.0f), road_at(6.0f), obstacle_at(7.5f, 0.1f),
-                        obstacle_at(7.5f + 0.5f * kFaceDepthM, 0.8f)});
+  Scene s = one_column(road_to_6m_then({obstacle_at(7.5f, 0.1f),
+                        obstacle_at(7.5f + 0.5f * kFaceDepthM, 0.8f)}));
   s.run(5);
   EXPECT_EQ(s.at(7.2f), 1);
 }
@@ -181,8 +189,8 @@ TEST(RoadFaceFoot, ALowReturnWithTheFaceJustBehindItIsTheFoot) {
 TEST(RoadFaceFoot, AKerbAndTheSidewalkBeyondItAreNoFace) {
   // A kerb face (0.1 m) at 7.5 m and the sidewalk top (0.15 m) at 8 m, both obstacle returns, and a wall 2 m behind
   // them: nothing standing within kFaceDepthM of the kerb, so the area ends at the last road point as before.
-  Scene s = one_column({road_at(2.0f), road_at(4.0f), road_at(6.0f), obstacle_at(7.5f, 0.1f), obstacle_at(8.0f, 0.15f),
-                        obstacle_at(9.5f, 1.0f)});
+  Scene s = one_column(road_to_6m_then({obstacle_at(7.5f, 0.1f), obstacle_at(8.0f, 0.15f),
+                        obstacle_at(9.5f, 1.0f)}));
   s.run(5);
   EXPECT_EQ(s.at(5.8f), 1);
   EXPECT_EQ(s.at(6.4f), 0);
@@ -191,8 +199,8 @@ TEST(RoadFaceFoot, AKerbAndTheSidewalkBeyondItAreNoFace) {
 TEST(RoadFaceFoot, AStopAtACarsSideIsItsDistanceNotHalfWay) {
   // A car's side at 7.5 m (0.5 and 1 m up), ground seen 14 m past the last road point: too far for E14 (and no
   // scratch for E27's interval), so the walk ends at the car. E15 gave half way, 6.75 m; the face gives 7.5 m.
-  Scene s = one_column({road_at(2.0f), road_at(4.0f), road_at(6.0f), obstacle_at(7.5f, 0.5f), obstacle_at(7.5f, 1.0f),
-                        road_at(20.0f)});
+  Scene s = one_column(road_to_6m_then({obstacle_at(7.5f, 0.5f), obstacle_at(7.5f, 1.0f),
+                        road_at(20.0f)}));
   s.run(2);
   EXPECT_EQ(s.at(7.2f), 1);
   EXPECT_EQ(s.at(7.8f), 0);

@@ -422,46 +422,48 @@ TEST(RoadLabelling, RoadAreaResumesPastAnOccluderOnlyWithinKOccludedGapM) {
   EXPECT_NEAR(reach(2.0f + kOccludedGapM + 1.0f), 4.0f, 0.25f);
 }
 
+// The grade-walk tests' grid: 22 m ahead of the sensor, 6 m to each side, 0.2 m cells, 10-degree bins, no step or
+// obstacle cells until a test marks some.
+struct GradeWalkScene : test::WalkGrid {
+  GradeWalkScene() : WalkGrid(GridShape{120, 60, 0.2f, 10, 30}) {}
+  RoadGradeWalk walk{grid, step, obstacle, kRoadMaxGrade, 2.5f, {}};
+};
+
 TEST(RoadLabelling, RoadAreaGoesOnUpAGradeInTheCorridorUntilAStep) {
   // One column straight ahead (x, y = 0): road at 2 and 4 m (z 0), then ground, not road, climbing 15 %: 6 m (0.3),
   // 8 m (0.6), 10 m (0.9) -> the walk reaches 10 m. Same with a step cell at 9 m: it ends at 8 m, and the area half
   // way to the 10 m return (E15), 9 m. Same with the last point 0.9 m above the one before (a wall foot, steeper
   // than the 20 % grade): 9 m too.
-  const GridShape g{120, 60, 0.2f, 10, 30};
-  PolarLut lut;
-  lut.build(g, 36);
-  std::vector<float> scratch(72);
-  std::vector<uint8_t> area(g.cells()), step(g.cells(), 0), obstacle(g.cells(), 0);
-  const RoadGradeWalk walk{g, step, obstacle, kRoadMaxGrade, 2.5f, {}};
+  GradeWalkScene s;
   constexpr auto kG = static_cast<uint8_t>(PointLabel::kGround);
   const std::vector<uint8_t> road{1, 1, 0, 0, 0}, label(5, kG);
   const auto reach = [&](const Cloud& c) {
-    road_area(c.view(), road, 5, 1, lut, 1.0f, scratch, area, label, &walk);
+    road_area(c.view(), road, 5, 1, s.lut, 1.0f, s.scratch, s.area, label, &s.walk);
     float far = 0.0f;
     for (float x = 0.1f; x < 20.0f; x += 0.2f)
-      if (area[static_cast<std::size_t>(g.cell_of(x, 0.1f))]) far = x;
+      if (s.area[static_cast<std::size_t>(s.grid.cell_of(x, 0.1f))]) far = x;
     return far;
   };
   Cloud grade;
   for (const auto& [x, z] : {std::pair{2.0f, 0.0f}, {4.0f, 0.0f}, {6.0f, 0.3f}, {8.0f, 0.6f}, {10.0f, 0.9f}})
     grade.add(x, 0.0f, z);
   EXPECT_NEAR(reach(grade), 10.0f, 0.25f);
-  step[static_cast<std::size_t>(g.cell_of(9.0f, 0.0f))] = 1;
+  s.step[static_cast<std::size_t>(s.grid.cell_of(9.0f, 0.0f))] = 1;
   EXPECT_NEAR(reach(grade), 9.0f, 0.25f);
-  step.assign(g.cells(), 0);
+  s.step.assign(s.grid.cells(), 0);
   Cloud wall;
   for (const auto& [x, z] : {std::pair{2.0f, 0.0f}, {4.0f, 0.0f}, {6.0f, 0.3f}, {8.0f, 0.6f}, {10.0f, 1.5f}})
     wall.add(x, 0.0f, z);
   EXPECT_NEAR(reach(wall), 9.0f, 0.25f);
   // Without the grade walk the road ends with the road points (4 m; E15: 5 m); off the corridor the grade walk
   // stops too.
-  road_area(grade.view(), road, 5, 1, lut, 1.0f, scratch, area, label);
-  EXPECT_EQ(area[static_cast<std::size_t>(g.cell_of(6.0f, 0.0f))], 0);
+  road_area(grade.view(), road, 5, 1, s.lut, 1.0f, s.scratch, s.area, label);
+  EXPECT_EQ(s.area[static_cast<std::size_t>(s.grid.cell_of(6.0f, 0.0f))], 0);
   Cloud aside;
   for (const auto& [x, z] : {std::pair{2.0f, 0.0f}, {4.0f, 0.0f}, {6.0f, 0.3f}, {8.0f, 0.6f}, {10.0f, 0.9f}})
     aside.add(x, 3.0f + 0.1f * x, z);
-  road_area(aside.view(), road, 5, 1, lut, 1.0f, scratch, area, label, &walk);
-  EXPECT_EQ(area[static_cast<std::size_t>(g.cell_of(5.8f, 3.58f))], 0);
+  road_area(aside.view(), road, 5, 1, s.lut, 1.0f, s.scratch, s.area, label, &s.walk);
+  EXPECT_EQ(s.area[static_cast<std::size_t>(s.grid.cell_of(5.8f, 3.58f))], 0);
 }
 
 TEST(RoadLabelling, GradeProfileTakesTheCorridorsLowestGroundAndInterpolates) {
@@ -512,12 +514,7 @@ TEST(RoadLabelling, GradeWalkLeavesTheCorridorAtTheCorridorsGradeOnly) {
   // 12 m (1.2). Column 1 at y = 0.3 x (16.7 degrees, its own 10-degree bin) sees the same grade; it leaves the
   // corridor (2.5 m) after x = 8 m. Its returns at the corridor's grade go on with the walk (reach 12.5 m); 0.15 m
   // above it (a sidewalk beside the road) they end it as before E29 (8 m, and E15 half way to the 10 m return).
-  const GridShape g{120, 60, 0.2f, 10, 30};
-  PolarLut lut;
-  lut.build(g, 36);
-  std::vector<float> scratch(72);
-  std::vector<uint8_t> area(g.cells()), step(g.cells(), 0), obstacle(g.cells(), 0);
-  const RoadGradeWalk walk{g, step, obstacle, kRoadMaxGrade, 2.5f, {}};
+  GradeWalkScene s;
   constexpr auto kG = static_cast<uint8_t>(PointLabel::kGround);
   const std::vector<uint8_t> road{1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0}, label(12, kG);
   const auto scene = [](float raise_aside) {
@@ -529,29 +526,29 @@ TEST(RoadLabelling, GradeWalkLeavesTheCorridorAtTheCorridorsGradeOnly) {
     }
     return c;
   };
-  const auto at = [&](float x) { return area[static_cast<std::size_t>(g.cell_of(x, 0.3f * x))]; };
+  const auto at = [&](float x) { return s.area[static_cast<std::size_t>(s.grid.cell_of(x, 0.3f * x))]; };
   const Cloud grade = scene(0.0f);
-  road_area(grade.view(), road, 6, 2, lut, 1.0f, scratch, area, label, &walk);
+  road_area(grade.view(), road, 6, 2, s.lut, 1.0f, s.scratch, s.area, label, &s.walk);
   EXPECT_EQ(at(11.5f), 1);
-  EXPECT_EQ(area[static_cast<std::size_t>(g.cell_of(11.5f, 0.1f))], 1);
+  EXPECT_EQ(s.area[static_cast<std::size_t>(s.grid.cell_of(11.5f, 0.1f))], 1);
   const Cloud sidewalk = scene(0.15f);
-  road_area(sidewalk.view(), road, 6, 2, lut, 1.0f, scratch, area, label, &walk);
+  road_area(sidewalk.view(), road, 6, 2, s.lut, 1.0f, s.scratch, s.area, label, &s.walk);
   EXPECT_EQ(at(8.5f), 1);
   EXPECT_EQ(at(10.0f), 0);
-  EXPECT_EQ(area[static_cast<std::size_t>(g.cell_of(11.5f, 0.1f))], 1);  // the corridor's own column goes on
+  EXPECT_EQ(s.area[static_cast<std::size_t>(s.grid.cell_of(11.5f, 0.1f))], 1);  // the corridor's own column goes on
   // The lowest returns of the cells on the way (other rings, other columns): a cell between the 8 and 10 m returns
   // whose lowest return stands 0.15 m above the grade (a sidewalk no step cell marks) ends the walk at 8 m; at the
   // grade it does not.
-  std::vector<float> min_z(g.cells(), std::numeric_limits<float>::infinity());
-  RoadGradeWalk checked = walk;
+  std::vector<float> min_z(s.grid.cells(), std::numeric_limits<float>::infinity());
+  RoadGradeWalk checked = s.walk;
   checked.cell_min_z = min_z;
-  const auto way = static_cast<std::size_t>(g.cell_of(9.0f, 2.7f));
+  const auto way = static_cast<std::size_t>(s.grid.cell_of(9.0f, 2.7f));
   min_z[way] = 0.75f + 0.15f;
-  road_area(grade.view(), road, 6, 2, lut, 1.0f, scratch, area, label, &checked);
+  road_area(grade.view(), road, 6, 2, s.lut, 1.0f, s.scratch, s.area, label, &checked);
   EXPECT_EQ(at(11.5f), 0);
   EXPECT_EQ(at(8.5f), 1);
   min_z[way] = 0.75f;
-  road_area(grade.view(), road, 6, 2, lut, 1.0f, scratch, area, label, &checked);
+  road_area(grade.view(), road, 6, 2, s.lut, 1.0f, s.scratch, s.area, label, &checked);
   EXPECT_EQ(at(11.5f), 1);
 }
 
